@@ -84,6 +84,17 @@ fn graph_options_and_exports() {
     ]);
     let b = json(&["graph", nav2.to_str().unwrap()]);
     assert_eq!(a["edges"], b["edges"]);
+    // Dead-end pruning: fewer nodes and length, no dead end left, the report says what went.
+    let full = json(&["graph", "synthetic:demo"]);
+    let pruned = json(&["graph", "synthetic:demo", "--prune-dead-ends"]);
+    assert_eq!(pruned["dead_ends"], 0);
+    let removed = pruned["pruned"]["removed_length_m"].as_f64().unwrap();
+    let (lf, lp) = (
+        full["total_length_m"].as_f64().unwrap(),
+        pruned["total_length_m"].as_f64().unwrap(),
+    );
+    assert!((lf - removed - lp).abs() < 1e-6, "{lf} - {removed} != {lp}");
+    assert!(pruned["nodes"].as_u64() < full["nodes"].as_u64());
     let osm = dir.path().join("city.osm");
     json(&["graph", "synthetic:demo", "--out", osm.to_str().unwrap()]);
     let c = json(&["graph", osm.to_str().unwrap(), "--all-components"]);

@@ -7,7 +7,8 @@
 //! * The symbolic factorisation (elimination tree, supernodes) is computed once per sparsity
 //!   pattern and reused by every numeric factorisation (each GN/LM iteration, LM retries with a
 //!   new λ, and marginal recovery).
-//! * Each factor writes its Hessian blocks straight into precomputed value slots.
+//! * Each factor writes its Hessian blocks straight into precomputed value slots of the lower
+//!   triangle, which faer's supernodal factorisation (always chosen) reads without a transpose.
 
 use crate::graph::{between_linearize, PoseGraph};
 use crate::lie::LieGroup;
@@ -27,7 +28,7 @@ use nalgebra::{DMatrix, SMatrix};
 #[derive(Debug, Clone, Copy)]
 enum EdgeSlot {
     /// Both poses free: positions of from/to and the slot of the off-diagonal block in the
-    /// column of the later position.
+    /// column of the earlier position (lower triangle).
     Both { pi: usize, pj: usize, slot: usize },
     /// Only `from` free.
     From { pi: usize },
@@ -46,12 +47,10 @@ pub struct SparseSystem<const D: usize> {
     nvar: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
-    /// Per block column: number of off-diagonal blocks above the diagonal.
-    n_off: Vec<usize>,
     edge_slots: Vec<EdgeSlot>,
     n_edges: usize,
     n_priors: usize,
-    /// Assembled (undamped) upper triangle of H.
+    /// Assembled (undamped) lower triangle of H (CSC).
     values: Vec<f64>,
     /// Damped copy handed to the factorisation.
     damped: Vec<f64>,
@@ -144,30 +143,32 @@ impl<const D: usize> SparseSystem<D> {
         for (p, &v) in perm_fwd.iter().enumerate() {
             pos_of_var[v] = p;
         }
-        // per permuted block column: sorted list of row blocks above
-        let mut above: Vec<Vec<usize>> = vec![Vec::new(); nvar];
+        // Lower triangle, per permuted block column: sorted list of the row blocks below.
+        // Lower (not upper) storage because faer's supernodal factorisation reads the lower
+        // triangle: an upper one would be transposed on every numeric factorisation.
+        let mut below: Vec<Vec<usize>> = vec![Vec::new(); nvar];
         for &(a, b) in &pairs {
             let (pa, pb) = (pos_of_var[a], pos_of_var[b]);
-            let (r, c) = (pa.min(pb), pa.max(pb));
-            above[c].push(r);
+            let (c, r) = (pa.min(pb), pa.max(pb));
+            below[c].push(r);
         }
-        for a in &mut above {
-            a.sort_unstable();
+        for b in &mut below {
+            b.sort_unstable();
         }
-        let n_off: Vec<usize> = above.iter().map(|a| a.len()).collect();
         let ns = nvar * D;
         let mut col_ptr = Vec::with_capacity(ns + 1);
         let mut row_idx = Vec::new();
         col_ptr.push(0usize);
-        for (bc, rows) in above.iter().enumerate() {
+        for (bc, rows) in below.iter().enumerate() {
             for k in 0..D {
+                // the diagonal block's rows k..D first (the diagonal entry leads the column)
+                for r in k..D {
+                    row_idx.push(bc * D + r);
+                }
                 for &br in rows {
                     for r in 0..D {
                         row_idx.push(br * D + r);
                     }
-                }
-                for r in 0..=k {
-                    row_idx.push(bc * D + r);
                 }
                 col_ptr.push(row_idx.len());
             }
@@ -178,8 +179,8 @@ impl<const D: usize> SparseSystem<D> {
             .map(|e| match (var_of_pose[e.from], var_of_pose[e.to]) {
                 (Some(a), Some(b)) => {
                     let (pi, pj) = (pos_of_var[a], pos_of_var[b]);
-                    let (r, c) = (pi.min(pj), pi.max(pj));
-                    let slot = above[c].binary_search(&r).unwrap_or(0);
+                    let (c, r) = (pi.min(pj), pi.max(pj));
+                    let slot = below[c].binary_search(&r).unwrap_or(0);
                     EdgeSlot::Both { pi, pj, slot }
                 }
                 (Some(a), None) => EdgeSlot::From { pi: pos_of_var[a] },
@@ -187,12 +188,21 @@ impl<const D: usize> SparseSystem<D> {
                 (None, None) => EdgeSlot::None,
             })
             .collect();
-        let sym = SymbolicSparseColMatRef::new_checked(ns, ns, &col_ptr, None, &row_idx);
+        // faer's symbolic analysis with the identity ordering reads the pattern as the upper
+        // triangle whatever `side` says; hand it the transpose of our lower pattern.
+        let (up_ptr, up_idx) = transpose_pattern(ns, &col_ptr, &row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(ns, ns, &up_ptr, None, &up_idx);
         let symbolic = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
             SymmetricOrdering::Identity,
-            CholeskySymbolicParams::default(),
+            // Supernodal always: on pose graphs (D×D blocks, AMD order) it beats faer's
+            // automatic choice (simplicial) by 1.1–2× per factorisation (`osm-alc bench pgo`).
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold:
+                    faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
         )
         .map_err(faer_err)?;
         let req = StackReq::any_of(&[
@@ -209,7 +219,6 @@ impl<const D: usize> SparseSystem<D> {
             nvar,
             col_ptr,
             row_idx,
-            n_off,
             edge_slots,
             n_edges: graph.edges.len(),
             n_priors: graph.priors.len(),
@@ -249,10 +258,10 @@ impl<const D: usize> SparseSystem<D> {
 
     #[inline]
     fn add_block(&mut self, pc: usize, slot: usize, m: &SMatrix<f64, D, D>) {
-        // block (row block < column block pc) in slot `slot` of column block pc; rows of m
+        // block (row block > column block pc) in slot `slot` of column block pc; rows of m
         // belong to the row block
         for k in 0..D {
-            let base = self.col_ptr[pc * D + k] + slot * D;
+            let base = self.col_ptr[pc * D + k] + (D - k) + slot * D;
             for r in 0..D {
                 self.values[base + r] += m[(r, k)];
             }
@@ -262,9 +271,9 @@ impl<const D: usize> SparseSystem<D> {
     #[inline]
     fn add_diag(&mut self, p: usize, m: &SMatrix<f64, D, D>) {
         for k in 0..D {
-            let base = self.col_ptr[p * D + k] + self.n_off[p] * D;
-            for r in 0..=k {
-                self.values[base + r] += m[(r, k)];
+            let base = self.col_ptr[p * D + k];
+            for r in k..D {
+                self.values[base + r - k] += m[(r, k)];
             }
         }
     }
@@ -303,9 +312,9 @@ impl<const D: usize> SparseSystem<D> {
                     self.add_diag(pi, &hii);
                     self.add_diag(pj, &hjj);
                     if pi < pj {
-                        self.add_block(pj, slot, &hij);
-                    } else {
                         self.add_block(pi, slot, &hij.transpose());
+                    } else {
+                        self.add_block(pj, slot, &hij);
                     }
                     self.add_rhs(pi, &(ji.transpose() * om_r));
                     self.add_rhs(pj, &(jj.transpose() * om_r));
@@ -346,8 +355,8 @@ impl<const D: usize> SparseSystem<D> {
         self.damped.copy_from_slice(&self.values);
         if lambda != 0.0 {
             for c in 0..self.col_ptr.len() - 1 {
-                // the diagonal is the last entry of each upper-triangular column
-                let d = self.col_ptr[c + 1] - 1;
+                // the diagonal is the first entry of each lower-triangular column
+                let d = self.col_ptr[c];
                 self.damped[d] += lambda;
             }
         }
@@ -359,7 +368,7 @@ impl<const D: usize> SparseSystem<D> {
         let res = self.symbolic.factorize_numeric_llt(
             &mut self.l_values,
             a,
-            Side::Upper,
+            Side::Lower,
             LltRegularization::default(),
             Par::Seq,
             MemStack::new(&mut self.factor_mem),
@@ -435,7 +444,7 @@ impl<const D: usize> SparseSystem<D> {
         Ok(bd - 0.5 * dhd)
     }
 
-    /// `H x` with the undamped symmetric H stored as its upper triangle.
+    /// `H x` with the undamped symmetric H stored as its lower triangle.
     fn mul_h(&self, x: &faer::Mat<f64>) -> Vec<f64> {
         let ns = self.dim();
         let mut y = vec![0.0; ns];
@@ -539,4 +548,58 @@ impl<const D: usize> SparseSystem<D> {
 /// `(m + mᵀ)/2`.
 pub fn symmetrize<const D: usize>(m: SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
     (m + m.transpose()) * 0.5
+}
+
+/// The transposed pattern (CSC of `Aᵀ`) of a square CSC pattern, rows sorted.
+fn transpose_pattern(n: usize, col_ptr: &[usize], row_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut count = vec![0usize; n + 1];
+    for &r in row_idx {
+        count[r + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let ptr = count.clone();
+    let mut next = count;
+    let mut idx = vec![0usize; row_idx.len()];
+    for c in 0..n {
+        for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+            idx[next[r]] = c;
+            next[r] += 1;
+        }
+    }
+    (ptr, idx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::PoseGraph2;
+    use crate::lie::Pose2;
+    use nalgebra::Matrix3;
+
+    #[test]
+    fn chain_factorises_for_every_length() {
+        for n in 1..60usize {
+            let mut g = PoseGraph2::new();
+            g.add_pose(0, Pose2::new(0.0, 0.0, 0.0));
+            g.add_prior(0, Pose2::new(0.0, 0.0, 0.0), Matrix3::identity() * 100.0);
+            for k in 1..n {
+                g.add_pose(k as u64, Pose2::new(k as f64, 0.0, 0.0));
+                g.add_between(
+                    k - 1,
+                    k as usize,
+                    Pose2::new(1.0, 0.0, 0.0),
+                    Matrix3::identity(),
+                    crate::kernel::RobustKernel::None,
+                );
+            }
+            let mut sys = SparseSystem::new(&g).unwrap();
+            sys.linearize(&g, &g.poses);
+            sys.factorize(0.0)
+                .unwrap_or_else(|e| panic!("n = {n}: {e}"));
+            let m = sys.marginal(n - 1).unwrap();
+            assert!(m[(0, 0)] > 0.0);
+        }
+    }
 }

@@ -149,7 +149,10 @@ pub fn dopt_from_log_det(log_det: f64, dim: usize) -> f64 {
 ///
 /// Hand-written rather than faer's because for the sizes of the fast circuit scorer
 /// (`n ≈ 20–150`) a left-looking dot-product Cholesky on contiguous rows has no call or
-/// dispatch overhead and vectorises well.
+/// dispatch overhead and vectorises well. Compiled twice (`multiversion`): once for the
+/// baseline x86-64 target and once with AVX2 + FMA, picked at run time, because the generic
+/// build's SSE2 code runs the inner dot products at half the width this machine has.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 pub fn dense_cholesky_log_det(a: &mut [f64], n: usize) -> Result<f64> {
     debug_assert!(a.len() >= n * n);
     let mut log_det = 0.0;

@@ -235,6 +235,10 @@ pub struct BuildOptions {
     pub consolidate_m: Option<f64>,
     /// Split edges into pieces of at most this many metres (see [`ops::densify`]).
     pub densify_m: Option<f64>,
+    /// Remove dead ends repeatedly, keeping the graph's 2-core (see [`ops::prune_dead_ends`]):
+    /// for crops whose roads were cut at the box edge. Applied before densification.
+    #[serde(default)]
+    pub prune_dead_ends: bool,
     /// Contract degree-2 chains like OSMnx's `simplify_graph` (OSM input only; default on).
     #[serde(default = "yes")]
     pub simplify: bool,
@@ -257,6 +261,7 @@ impl Default for BuildOptions {
             bbox: None,
             consolidate_m: None,
             densify_m: None,
+            prune_dead_ends: false,
             simplify: true,
             osmnx_lengths: false,
         }
@@ -292,6 +297,9 @@ pub struct BuildReport {
     pub missing_node_refs: usize,
     /// Nodes merged away by consolidation.
     pub consolidated_nodes: usize,
+    /// What dead-end pruning removed (all zero unless [`BuildOptions::prune_dead_ends`]).
+    #[serde(default)]
+    pub pruned: ops::PruneReport,
     /// OSM nodes on kept road segments before the largest component and simplification.
     pub raw_nodes: usize,
     /// Undirected OSM way segments (consecutive node pairs) before the largest component.
@@ -384,6 +392,11 @@ fn build_from(
         let before = g.nodes.len();
         g = ops::consolidate(&g, tol)?;
         report.consolidated_nodes = before - g.nodes.len();
+    }
+    if opts.prune_dead_ends && !g.edges.is_empty() {
+        let (p, r) = ops::prune_dead_ends(&g).map_err(|e| relabel(e, path))?;
+        report.pruned = r;
+        g = p;
     }
     if let Some(max) = opts.densify_m {
         g = ops::densify(&g, max)?;

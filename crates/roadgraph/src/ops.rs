@@ -334,6 +334,173 @@ pub fn densify(g: &RoadGraph, max_m: f64) -> Result<RoadGraph> {
     RoadGraph::with_projection(nodes, edges, g.projection)
 }
 
+/// What [`prune_dead_ends`] removed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PruneReport {
+    /// Dead-end nodes removed (repeatedly, until none is left).
+    pub removed_nodes: usize,
+    /// Edges removed with them.
+    pub removed_edges: usize,
+    /// Road length removed, metres.
+    pub removed_length_m: f64,
+    /// Former intersections that pruning left with two roads, merged into one edge as OSMnx's
+    /// simplification would have done.
+    pub merged_nodes: usize,
+}
+
+/// Keep the 2-core of the graph: remove dead-end nodes (degree 1) and their edges until none is
+/// left, then merge the former intersections that this left with exactly two distinct edges.
+///
+/// Why: a bounding-box crop cuts every road that leaves the box, leaving stubs that end at the
+/// box edge. A covering route must drive each stub out and back, which adds length and makes
+/// every circuit of the crop nearly the same; a campus-sized test area (the paper's setting)
+/// has few such stubs. Self-loops count 2 towards their node's degree, so a node whose only
+/// road is a loop is kept. Node and edge order is preserved (indices renumbered).
+///
+/// Errors: [`Error::Invalid`] when nothing is left (the graph is a forest: it has no cycle).
+pub fn prune_dead_ends(g: &RoadGraph) -> Result<(RoadGraph, PruneReport)> {
+    let n = g.nodes.len();
+    let mut degree = vec![0usize; n];
+    let mut incident: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, e) in g.edges.iter().enumerate() {
+        degree[e.u] += 1;
+        degree[e.v] += 1;
+        incident[e.u].push(i);
+        if e.v != e.u {
+            incident[e.v].push(i);
+        }
+    }
+    let original_degree = degree.clone();
+    let mut edge_alive = vec![true; g.edges.len()];
+    let mut node_alive = vec![true; n];
+    let mut stack: Vec<usize> = (0..n).filter(|&v| degree[v] <= 1).collect();
+    while let Some(v) = stack.pop() {
+        if !node_alive[v] {
+            continue;
+        }
+        node_alive[v] = false;
+        for &ei in &incident[v] {
+            if !edge_alive[ei] {
+                continue;
+            }
+            edge_alive[ei] = false;
+            let e = &g.edges[ei];
+            let w = if e.u == v { e.v } else { e.u };
+            degree[w] -= 1;
+            degree[v] -= 1;
+            if node_alive[w] && degree[w] <= 1 {
+                stack.push(w);
+            }
+        }
+    }
+    if !edge_alive.iter().any(|&a| a) {
+        return Err(Error::Invalid(format!(
+            "pruning dead ends left no road: the graph ({} nodes, {} edges) has no cycle",
+            n,
+            g.edges.len()
+        )));
+    }
+    let mut report = PruneReport {
+        removed_nodes: node_alive.iter().filter(|&&a| !a).count(),
+        removed_edges: edge_alive.iter().filter(|&&a| !a).count(),
+        removed_length_m: g
+            .edges
+            .iter()
+            .zip(&edge_alive)
+            .filter(|(_, &a)| !a)
+            .map(|(e, _)| e.length_m)
+            .sum(),
+        merged_nodes: 0,
+    };
+    // Merge former intersections (degree ≥ 3 before) that now join exactly two distinct edges.
+    let mut edges: Vec<Option<Edge>> = g
+        .edges
+        .iter()
+        .zip(&edge_alive)
+        .map(|(e, &a)| a.then(|| e.clone()))
+        .collect();
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (i, e) in edges.iter().enumerate() {
+        if let Some(e) = e {
+            inc[e.u].push(i);
+            if e.v != e.u {
+                inc[e.v].push(i);
+            }
+        }
+    }
+    for v in 0..n {
+        if !node_alive[v] || original_degree[v] < 3 || inc[v].len() != 2 {
+            continue;
+        }
+        let (a, b) = (inc[v][0], inc[v][1]);
+        let (Some(ea), Some(eb)) = (edges[a].clone(), edges[b].clone()) else {
+            continue;
+        };
+        if ea.u == ea.v || eb.u == eb.v {
+            continue;
+        }
+        // Orient a to end at v and b to start at v, then join.
+        let ea = if ea.v == v { ea } else { reversed(&ea) };
+        let eb = if eb.u == v { eb } else { reversed(&eb) };
+        let mut geometry = ea.geometry.clone();
+        geometry.extend_from_slice(&eb.geometry[1..]);
+        let mut ways = ea.osm_way_ids.clone();
+        for w in &eb.osm_way_ids {
+            if ways.last() != Some(w) {
+                ways.push(*w);
+            }
+        }
+        let merged = Edge {
+            u: ea.u,
+            v: eb.v,
+            length_m: ea.length_m + eb.length_m,
+            geometry,
+            osm_way_ids: ways,
+            oneway: ea.oneway && eb.oneway,
+            ..ea.clone()
+        };
+        let (mu, mv) = (merged.u, merged.v);
+        edges[a] = Some(merged);
+        edges[b] = None;
+        // b's other end now holds a instead of b
+        let other_b = mv;
+        for x in inc[other_b].iter_mut() {
+            if *x == b {
+                *x = a;
+            }
+        }
+        if mu == mv {
+            let mut seen = std::collections::HashSet::new();
+            inc[mu].retain(|x| seen.insert(*x));
+        }
+        inc[v].clear();
+        node_alive[v] = false;
+        report.merged_nodes += 1;
+    }
+    let remaining = RoadGraph {
+        nodes: g.nodes.clone(),
+        edges: edges.into_iter().flatten().collect(),
+        projection: g.projection,
+    };
+    Ok((induced(&remaining, &node_alive), report))
+}
+
+/// The same road driven the other way (`v → u`); a one-way flag no longer holds.
+fn reversed(e: &Edge) -> Edge {
+    let mut geometry = e.geometry.clone();
+    geometry.reverse();
+    let mut osm_way_ids = e.osm_way_ids.clone();
+    osm_way_ids.reverse();
+    Edge {
+        u: e.v,
+        v: e.u,
+        geometry,
+        osm_way_ids,
+        oneway: false,
+        ..e.clone()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,5 +547,79 @@ mod tests {
         assert_eq!(r.dropped_nodes, 2);
         assert_eq!(r.dropped_edges, 1);
         assert!((r.dropped_length_m - 10.0).abs() < 1e-9);
+    }
+    /// A 3×3 grid (4 blocks) with a two-edge spur hung on corner 0 and one on the centre.
+    fn grid_with_spurs() -> RoadGraph {
+        let mut g = grid(3, 3, 10.0);
+        for (at, dx) in [(0usize, -1.0), (4, 0.3)] {
+            let base = g.nodes[at].clone();
+            let mut prev = at;
+            for k in 1..=2 {
+                let mut n = base.clone();
+                n.osm_id = 1000 + g.nodes.len() as i64;
+                n.x_m += dx * 5.0 * k as f64;
+                g.nodes.push(n);
+                let v = g.nodes.len() - 1;
+                g.edges.push(Edge {
+                    u: prev,
+                    v,
+                    length_m: 5.0,
+                    geometry: vec![
+                        [g.nodes[prev].x_m, g.nodes[prev].y_m],
+                        [g.nodes[v].x_m, g.nodes[v].y_m],
+                    ],
+                    ..g.edges[0].clone()
+                });
+                prev = v;
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn prune_dead_ends_keeps_the_two_core_and_merges_bends() {
+        let g = grid_with_spurs();
+        let total = g.total_length_m();
+        let (p, r) = prune_dead_ends(&g).unwrap();
+        assert_eq!(r.removed_nodes, 4);
+        assert_eq!(r.removed_edges, 4);
+        assert!((r.removed_length_m - 20.0).abs() < 1e-9);
+        // corner 0 was an intersection only because of its spur: merged; the centre keeps 4 roads
+        assert_eq!(r.merged_nodes, 1);
+        assert_eq!(p.nodes.len(), 8);
+        assert_eq!(p.edges.len(), 11);
+        assert!((p.total_length_m() - (total - 20.0)).abs() < 1e-9);
+        let mut deg = vec![0; p.nodes.len()];
+        for e in &p.edges {
+            deg[e.u] += 1;
+            deg[e.v] += 1;
+            assert!((polyline_length(&e.geometry) - e.length_m).abs() < 1e-9);
+            assert_eq!(e.geometry[0], [p.nodes[e.u].x_m, p.nodes[e.u].y_m]);
+            assert_eq!(
+                *e.geometry.last().unwrap(),
+                [p.nodes[e.v].x_m, p.nodes[e.v].y_m]
+            );
+        }
+        assert!(deg.iter().all(|&d| d >= 2));
+        // idempotent
+        let (q, r2) = prune_dead_ends(&p).unwrap();
+        assert_eq!(q, p);
+        assert_eq!(r2.removed_nodes + r2.merged_nodes, 0);
+    }
+
+    #[test]
+    fn prune_dead_ends_rejects_a_tree_and_keeps_self_loops() {
+        let tree = grid(1, 4, 10.0);
+        let err = prune_dead_ends(&tree).unwrap_err().to_string();
+        assert!(err.contains("no cycle"), "{err}");
+        let mut g = grid(1, 2, 10.0);
+        let e = Edge {
+            u: 1,
+            v: 1,
+            ..g.edges[0].clone()
+        };
+        g.edges.push(e);
+        let (p, r) = prune_dead_ends(&g).unwrap();
+        assert_eq!((p.nodes.len(), p.edges.len(), r.removed_nodes), (1, 1, 1));
     }
 }

@@ -44,6 +44,33 @@ proptest! {
         }
     }
 
+    /// Dead-end pruning leaves the 2-core: every node keeps ≥ 2 road ends, the kept length is
+    /// the original minus what the report says, polylines still join their end nodes, the
+    /// graph stays connected, and pruning again changes nothing.
+    #[test]
+    fn prune_dead_ends_invariants(seed in 0u64..10_000, n in 20usize..200) {
+        let g = city_with(&CityParams { seed, intersections: n, ..CityParams::demo() }, &BuildOptions::default()).unwrap();
+        match ops::prune_dead_ends(&g) {
+            Ok((p, r)) => {
+                prop_assert!(p.degrees().iter().all(|&d| d >= 2));
+                let kept = g.total_length_m() - r.removed_length_m;
+                prop_assert!((p.total_length_m() - kept).abs() < 1e-6 * g.total_length_m());
+                prop_assert_eq!(ops::components(&p).1, 1);
+                for e in &p.edges {
+                    let (a, b) = (&p.nodes[e.u], &p.nodes[e.v]);
+                    prop_assert_eq!(e.geometry[0], [a.x_m, a.y_m]);
+                    prop_assert_eq!(*e.geometry.last().unwrap(), [b.x_m, b.y_m]);
+                    prop_assert!((roadgraph::polyline_length(&e.geometry) - e.length_m).abs() < 1e-6);
+                }
+                let (q, r2) = ops::prune_dead_ends(&p).unwrap();
+                prop_assert_eq!(r2.removed_nodes + r2.merged_nodes, 0);
+                prop_assert_eq!(q, p);
+            }
+            // a tree-shaped city has no cycle: the error says so
+            Err(e) => prop_assert!(e.to_string().contains("no cycle")),
+        }
+    }
+
     /// The generator is deterministic for every seed and size.
     #[test]
     fn generator_is_deterministic(seed in any::<u64>(), n in 20usize..400) {

@@ -125,6 +125,8 @@ struct FileRow {
     marginal_cpu_s: Option<f64>,
     /// Factorisation at the solution + solves, cold (Marginals::new from scratch), seconds.
     marginal_cold_s: f64,
+    /// The same, this thread's CPU time, seconds (robust on a busy machine).
+    marginal_cold_cpu_s: Option<f64>,
     /// GTSAM timed in this run (`--gtsam-python`), else None.
     gtsam_same_run: Option<Value>,
 }
@@ -198,7 +200,7 @@ fn time_solve(
 
 /// Cold marginal: read, prior, `Marginals::new` (ordering + symbolic + numeric + solves) at the
 /// LM solution.
-fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<f64> {
+fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<(f64, Option<f64>)> {
     let (mut ds, _) = io::read(path)?;
     solve(
         &mut ds,
@@ -208,8 +210,10 @@ fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<f64> {
         },
     )?;
     let mut t = Vec::new();
+    let mut c = Vec::new();
     for _ in 0..runs.max(1) {
         let t0 = std::time::Instant::now();
+        let c0 = thread_cpu_time_s();
         match &ds {
             io::Dataset::Planar(g) => {
                 let k = g.last_index().unwrap_or(0);
@@ -221,8 +225,11 @@ fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<f64> {
             }
         }
         t.push(t0.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, thread_cpu_time_s()) {
+            c.push(b - a);
+        }
     }
-    Ok(median(t))
+    Ok((median(t), (!c.is_empty()).then(|| median(c))))
 }
 
 /// Run `osm-alc bench pgo`.
@@ -281,7 +288,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         };
         let lm = time_solve(&path, OptimizerParams::lm(), args.runs, true)?;
         let gn = time_solve(&path, OptimizerParams::gn(), args.runs, false)?;
-        let cold = cold_marginal(&path, args.runs)?;
+        let (cold, cold_cpu) = cold_marginal(&path, args.runs)?;
         let f = |p: &str| {
             p.split('.')
                 .try_fold(rec, |v, k| v.get(k))
@@ -307,6 +314,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             gn_cpu_s: gn.cpu_s,
             marginal_cpu_s: lm.marginal_cpu_s,
             marginal_cold_s: cold,
+            marginal_cold_cpu_s: cold_cpu,
             gtsam_same_run: same,
         });
     }
@@ -342,12 +350,14 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
                 (r.lm_final_error - r.gtsam_lm_final_error) / r.gtsam_lm_final_error,
             ));
             s.push_str(&format!(
-                "{:<18}        ours CPU: LM {:.4} s, GN {:.4} s, marginal solve {:.3} ms; cold marginal (new ordering + factor + solve) {:.3} ms\n",
+                "{:<18}        ours CPU: LM {:.4} s, GN {:.4} s, marginal solve {:.3} ms; cold marginal (new ordering + factor + solve) {:.3} ms wall, {:.3} ms CPU ({:.1}x faster than GTSAM's Marginals in gtsam.json)\n",
                 "",
                 r.lm_cpu_s.unwrap_or(f64::NAN),
                 r.gn_cpu_s.unwrap_or(f64::NAN),
                 r.marginal_cpu_s.unwrap_or(f64::NAN) * 1e3,
-                r.marginal_cold_s * 1e3
+                r.marginal_cold_s * 1e3,
+                r.marginal_cold_cpu_s.unwrap_or(f64::NAN) * 1e3,
+                r.gtsam_marginal_s / r.marginal_cold_cpu_s.unwrap_or(r.marginal_cold_s),
             ));
             if let Some(g) = &r.gtsam_same_run {
                 let v = |k: &str| g[k].as_f64().unwrap_or(f64::NAN);

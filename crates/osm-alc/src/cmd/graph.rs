@@ -43,6 +43,7 @@ struct Figures {
     ways_with_missing_nodes: usize,
     missing_node_refs: usize,
     consolidated_nodes: usize,
+    pruned: roadgraph::ops::PruneReport,
     projection_origin: [f64; 2],
     written: Vec<String>,
     elapsed_s: f64,
@@ -95,6 +96,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         ways_with_missing_nodes: report.ways_with_missing_nodes,
         missing_node_refs: report.missing_node_refs,
         consolidated_nodes: report.consolidated_nodes,
+        pruned: report.pruned,
         projection_origin: [g.projection.origin_lat, g.projection.origin_lon],
         written,
         elapsed_s,
@@ -115,6 +117,12 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         }
         if f.consolidated_nodes > 0 {
             h += &format!("\n  {} nodes merged by consolidation", f.consolidated_nodes);
+        }
+        if f.pruned.removed_nodes > 0 {
+            h += &format!(
+                "\n  {} dead-end nodes / {} edges / {:.1} m pruned, {} bends merged",
+                f.pruned.removed_nodes, f.pruned.removed_edges, f.pruned.removed_length_m, f.pruned.merged_nodes
+            );
         }
         for w in &f.written {
             h += &format!("\n  wrote {w}");

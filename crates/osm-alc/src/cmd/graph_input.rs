@@ -23,6 +23,10 @@ pub struct GraphInput {
     /// Keep every connected component instead of only the largest.
     #[arg(long)]
     pub all_components: bool,
+    /// Remove dead ends repeatedly (keep the 2-core), e.g. the stubs a --bbox crop leaves
+    /// where roads leave the box. Applied before --densify.
+    #[arg(long)]
+    pub prune_dead_ends: bool,
 }
 
 impl GraphInput {
@@ -35,6 +39,7 @@ impl GraphInput {
         opts.largest_component = !self.all_components;
         opts.consolidate_m = self.consolidate;
         opts.densify_m = self.densify;
+        opts.prune_dead_ends = self.prune_dead_ends;
         if let Some(b) = &self.bbox {
             let [w, s, e, n] = <[f64; 4]>::try_from(b.as_slice()).map_err(|_| {
                 super::BadInput("--bbox takes four numbers: MIN_LON,MIN_LAT,MAX_LON,MAX_LAT".into())
