@@ -140,13 +140,18 @@ impl Solution {
         for v in 0..n {
             dual += self.vertex_dual4[v];
         }
-        for (vs, z) in &self.blossoms {
+        // membership stamps: linear in the blossom sizes (nested blossoms can hold thousands)
+        let mut stamp = vec![usize::MAX; n];
+        for (bi, (vs, z)) in self.blossoms.iter().enumerate() {
             if *z < 0 {
                 return Err("negative blossom dual".into());
             }
+            for &v in vs {
+                stamp[v] = bi;
+            }
             let inside = vs
                 .iter()
-                .filter(|&&v| self.mate[v].is_some_and(|m| vs.contains(&m)))
+                .filter(|&&v| self.mate[v].is_some_and(|m| stamp[m] == bi))
                 .count()
                 / 2;
             if *z > 0 && inside != (vs.len() - 1) / 2 {
