@@ -191,10 +191,74 @@ pub fn write_kitti_bin(path: impl AsRef<Path>, points: &[Point]) -> Result<()> {
 // ---------------------------------------------------------------------------------------------
 // LAS
 
+/// Checks, before the `las` crate sees them, that the header's point count × record length
+/// fits in the file. Why: `las` 0.9 computes the end of the point data as
+/// `offset + count × length` unchecked (found by `cargo fuzz run las`: a fuzzed count overflows
+/// it), and a truncated file should say so up front. Byte offsets from the LAS 1.0–1.4 public
+/// header: offset to point data u32 @96, record length u16 @105, legacy count u32 @107,
+/// 64-bit count u64 @247 (1.4, used when the legacy count is 0); extended VLRs from u64 @235,
+/// count u32 @243, each a 60-byte header with its u64 data length @20.
+fn check_las_extent(bytes: &[u8]) -> std::result::Result<(), String> {
+    if bytes.len() < 227 || &bytes[..4] != b"LASF" {
+        return Ok(()); // not a LAS header: the `las` crate reports that
+    }
+    let u16_at = |o: usize| u16::from_le_bytes([bytes[o], bytes[o + 1]]) as u64;
+    let u32_at =
+        |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as u64;
+    let minor = bytes[25];
+    let offset = u32_at(96);
+    let record = u16_at(105);
+    let legacy = u32_at(107);
+    let count = if minor >= 4 && legacy == 0 && bytes.len() >= 255 {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&bytes[247..255]);
+        u64::from_le_bytes(b)
+    } else {
+        legacy
+    };
+    let end = count
+        .checked_mul(record)
+        .and_then(|p| p.checked_add(offset))
+        .ok_or_else(|| format!("{count} points of {record} bytes overflow a 64-bit file size"))?;
+    let len = bytes.len() as u64;
+    if end > len {
+        return Err(format!(
+            "{count} points of {record} bytes from byte {offset} end at byte {end}, \
+             but the file has {len} bytes (truncated?)"
+        ));
+    }
+    // LAS 1.4 extended VLRs carry 64-bit lengths that `las` allocates before reading: each
+    // must fit in the file (fuzzing found a 55-petabyte one).
+    if minor >= 4 && bytes.len() >= 247 {
+        let u64_at = |o: usize| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&bytes[o..o + 8]);
+            u64::from_le_bytes(b)
+        };
+        let (mut at, n_evlr) = (u64_at(235), u32_at(243));
+        for k in 0..n_evlr {
+            let data_len = (at.checked_add(60).filter(|&h| h <= len))
+                .map(|_| u64_at(at as usize + 20))
+                .ok_or_else(|| {
+                    format!("extended VLR {k} of {n_evlr} starts at byte {at}, past the end ({len} bytes)")
+                })?;
+            at = at
+                .checked_add(60)
+                .and_then(|h| h.checked_add(data_len))
+                .filter(|&e| e <= len)
+                .ok_or_else(|| {
+                    format!("extended VLR {k} claims {data_len} bytes, past the end of the file ({len} bytes)")
+                })?;
+        }
+    }
+    Ok(())
+}
+
 /// Parses LAS bytes (1.0–1.4, point formats 0–10) with the `las` crate. Keeps the scaled
 /// coordinates (x = X·scale + offset), the intensity counts and the ASPRS classes.
 pub fn parse_las(bytes: &[u8], source: &Path) -> Result<Cloud> {
     let wrap = |e: las::Error| Error::format(source, format!("LAS: {e}"));
+    check_las_extent(bytes).map_err(|m| Error::format(source, format!("LAS header: {m}")))?;
     let mut reader = las::Reader::new(std::io::Cursor::new(bytes.to_vec())).map_err(wrap)?;
     let n = reader.header().number_of_points();
     // Never trust the header count for the allocation (a fuzzed header may claim 2^64 points).
