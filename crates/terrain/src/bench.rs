@@ -23,8 +23,14 @@ pub struct KittiThroughput {
     pub repeats: usize,
     /// Standalone features (the reference's measurement), points/s.
     pub feature_points_per_s: f64,
-    /// Standalone prediction on those features, points/s.
+    /// Standalone prediction on those features, points/s ([`RandomForest::predict`]: one
+    /// walk per distinct bin key, identical labels).
     pub predict_points_per_s: f64,
+    /// The same walking every row through every tree ([`RandomForest::predict_each`], the
+    /// plain algorithm sklearn runs), points/s.
+    pub predict_each_points_per_s: f64,
+    /// Distinct bin keys / rows over the scans (rows the forest actually walks).
+    pub predict_distinct_fraction: Option<f64>,
     /// CPU time of the standalone prediction per point (ns, all threads; `None` off Linux).
     pub predict_cpu_ns_per_point: Option<f64>,
     /// Points/s the prediction would reach on `threads` cores of its own:
@@ -96,6 +102,18 @@ pub fn kitti_throughput(
     let predict_cpu_ns_per_point = c0
         .zip(c1)
         .map(|(a, b)| (b - a) * 1e9 / (points * repeats) as f64);
+    let t = Instant::now();
+    for _ in 0..repeats {
+        for r in &rows_all {
+            std::hint::black_box(forest.predict_each(r));
+        }
+    }
+    let predict_each_points_per_s = (points * repeats) as f64 / t.elapsed().as_secs_f64();
+    let predict_distinct_fraction = rows_all
+        .iter()
+        .map(|r| forest.distinct_keys(r))
+        .sum::<Option<usize>>()
+        .map(|d| d as f64 / points as f64);
     let threads = rayon::current_num_threads();
     // Full pipeline, frame by frame.
     let mut pipe = TerrainPipeline::new(forest.clone(), submap)?;
@@ -134,6 +152,8 @@ pub fn kitti_throughput(
         repeats,
         feature_points_per_s,
         predict_points_per_s,
+        predict_each_points_per_s,
+        predict_distinct_fraction,
         predict_cpu_ns_per_point,
         predict_points_per_s_cpu_bound: predict_cpu_ns_per_point
             .filter(|&c| c > 0.0)

@@ -109,11 +109,19 @@ impl VoxelSpec {
     pub fn key(&self, x: f64, y: f64, z: f64) -> [i64; 3] {
         let s = self.size_m;
         let kz = match self.mode {
-            VoxelMode::Cube => (z / s).floor() as i64,
+            VoxelMode::Cube => floor_i64(z / s),
             VoxelMode::Column => 0,
         };
-        [(x / s).floor() as i64, (y / s).floor() as i64, kz]
+        [floor_i64(x / s), floor_i64(y / s), kz]
     }
+}
+
+/// `v.floor() as i64` without the libm call (x86-64 without SSE 4.1 has no rounding
+/// instruction): truncate, step down for negative non-integers; saturates like `as`.
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t.saturating_sub(((t as f64) > v) as i64)
 }
 
 impl VoxelSpec {
@@ -183,39 +191,13 @@ impl Accum {
         }
     }
 
-    /// Removes a point added earlier (the caller tracks `z_min` itself).
-    #[inline]
-    pub(crate) fn remove(&mut self, x: f64, y: f64, z: f64) {
-        if self.n <= 1 {
-            *self = Accum::default();
-            return;
-        }
-        self.n -= 1;
-        let d = [x - self.p0[0], y - self.p0[1], z - self.p0[2]];
-        self.s[0] -= d[0];
-        self.s[1] -= d[1];
-        self.s[2] -= d[2];
-        self.ss[0] -= d[0] * d[0];
-        self.ss[1] -= d[0] * d[1];
-        self.ss[2] -= d[0] * d[2];
-        self.ss[3] -= d[1] * d[1];
-        self.ss[4] -= d[1] * d[2];
-        self.ss[5] -= d[2] * d[2];
-    }
-
-    /// Overrides the lowest z (after the caller recomputed it).
-    #[inline]
-    pub(crate) fn set_z_min(&mut self, z: f64) {
-        self.z_min = z;
-    }
-
-    /// The lowest z so far.
-    #[inline]
-    pub(crate) fn z_min(&self) -> f64 {
-        self.z_min
-    }
-
     pub(crate) fn finish(&self) -> VoxelStats {
+        self.finish_with(true)
+    }
+
+    /// The statistics; the smallest eigenvalue only with `need_eig` (else 0).
+    #[inline]
+    pub(crate) fn finish_with(&self, need_eig: bool) -> VoxelStats {
         if self.n <= 1 {
             return VoxelStats {
                 n: self.n,
@@ -237,10 +219,29 @@ impl Accum {
         VoxelStats {
             n: self.n,
             z_min: self.z_min,
-            min_eigenvalue: min_eigenvalue_sym3(c).max(0.0),
+            min_eigenvalue: if need_eig {
+                min_eigenvalue_sym3(c).max(0.0)
+            } else {
+                0.0
+            },
             z_std: c[5].max(0.0).sqrt(),
         }
     }
+}
+
+/// Statistics of a few points given relative to a voxel corner (the sub-map's rings), in one
+/// pass of sums shifted by the first point (as [`Accum`]); `z_min` is relative too.
+/// Without `need_eig` the smallest eigenvalue is left at 0.
+pub(crate) fn stats_of(mut pts: impl Iterator<Item = [f32; 3]>, need_eig: bool) -> VoxelStats {
+    let Some(first) = pts.next() else {
+        return VoxelStats::default();
+    };
+    let mut acc = Accum::default();
+    acc.add(first[0] as f64, first[1] as f64, first[2] as f64);
+    for p in pts {
+        acc.add(p[0] as f64, p[1] as f64, p[2] as f64);
+    }
+    acc.finish_with(need_eig)
 }
 
 /// Smallest eigenvalue of the symmetric 3×3 matrix `[xx xy xz; . yy yz; . . zz]`, by the
@@ -419,6 +420,16 @@ mod tests {
             m += d * d.transpose() / 5.0;
         }
         assert!((c.rows[0][1] as f64 - m.symmetric_eigenvalues().min()).abs() < 1e-7);
+    }
+
+    #[test]
+    fn floor_matches_std() {
+        for v in [
+            0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999999, -2.000001, 1e17, -1e17, 1e30, -1e30,
+            -4.0e-300,
+        ] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
     }
 
     #[test]

@@ -16,7 +16,9 @@
 //! saved), `smartcore` 0.7 trains sequentially (measured in `docs/terrain.md`), `linfa-trees`
 //! subsamples features per tree rather than per split.
 
+use crate::binning::{Binning, NO_KEY};
 use crate::features::{Row, VoxelSpec, N_FEATURES};
+use crate::util::FastMap;
 use crate::{Error, Label, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -111,6 +113,14 @@ pub struct Tree {
     depth: usize,
 }
 
+impl Node {
+    /// A leaf steps onto itself with threshold +∞.
+    #[inline]
+    fn is_leaf(&self, i: usize) -> bool {
+        (self.meta >> FEAT_BITS) as usize == i && self.threshold == f32::INFINITY
+    }
+}
+
 impl Tree {
     /// Number of nodes (internal + leaves).
     pub fn node_count(&self) -> usize {
@@ -177,6 +187,21 @@ pub struct RandomForest {
     params: ForestParams,
     /// Training metadata, saved with the model.
     pub meta: ModelMeta,
+    /// Bin keys for de-duplicated prediction, derived from the trees on first use (not
+    /// saved, ignored by `==`).
+    #[serde(skip)]
+    bins: BinCache,
+}
+
+/// Lazily built [`Binning`] of a forest. Always compares equal: it is a function of the
+/// trees.
+#[derive(Debug, Clone, Default)]
+struct BinCache(std::sync::OnceLock<std::sync::Arc<Binning>>);
+
+impl PartialEq for BinCache {
+    fn eq(&self, _: &BinCache) -> bool {
+        true
+    }
 }
 
 /// Magic bytes at the start of a model file.
@@ -503,6 +528,7 @@ impl RandomForest {
                 train_rows: n,
                 ..Default::default()
             },
+            bins: BinCache::default(),
         };
         forest.check()?;
         Ok(forest)
@@ -540,20 +566,141 @@ impl RandomForest {
     }
 
     /// Mean class probabilities (road, impassable, obstacle) of every row, in parallel.
+    /// Rows whose features fall between the same split thresholds are walked once (see
+    /// [`RandomForest::predict`]); the probabilities are bit-identical to walking each row.
     pub fn predict_proba(&self, x: &[Row]) -> Vec<[f32; Label::COUNT]> {
-        let mut out = vec![[0.0f32; Label::COUNT]; x.len()];
         let inv = 1.0 / self.trees.len() as f32;
-        out.par_chunks_mut(BLOCK)
-            .zip(x.par_chunks(BLOCK))
-            .for_each(|(acc, rows)| {
-                self.accumulate(rows, acc);
-                for a in acc.iter_mut() {
-                    for v in a.iter_mut() {
-                        *v *= inv;
+        self.predict_map(x, [0.0; Label::COUNT], |a| a.map(|v| v * inv), true)
+    }
+
+    /// The most probable label of every row (ties go to the lower class index, as numpy's
+    /// argmax), in parallel.
+    ///
+    /// Exact de-duplication: a tree only compares a feature with its thresholds, so rows
+    /// whose used features fall in the same intervals between the forest's sorted thresholds
+    /// take the same path in every tree. Each block of rows is keyed by those intervals and
+    /// every distinct key is walked once (a block with mostly distinct keys is walked row by
+    /// row). The labels are identical to [`RandomForest::predict_each`]'s.
+    pub fn predict(&self, x: &[Row]) -> Vec<Label> {
+        self.predict_map(x, Label::Road, argmax, true)
+    }
+
+    /// As [`RandomForest::predict`] but walking every row through every tree, without
+    /// de-duplication (the plain algorithm, for comparison and benchmarks).
+    pub fn predict_each(&self, x: &[Row]) -> Vec<Label> {
+        self.predict_map(x, Label::Road, argmax, false)
+    }
+
+    /// Features the forest splits on (a row's other features never change its prediction).
+    pub fn used_features(&self) -> Vec<usize> {
+        self.binning().used_features()
+    }
+
+    /// Distinct prediction keys among `x` (rows walked by [`RandomForest::predict`] if it
+    /// de-duplicated all of `x` at once); `None` when the bins do not fit a key.
+    pub fn distinct_keys(&self, x: &[Row]) -> Option<usize> {
+        let b = self.binning();
+        b.usable().then(|| {
+            let mut keys: Vec<u64> = x.iter().map(|r| b.key(r)).collect();
+            keys.sort_unstable();
+            keys.dedup();
+            keys.len()
+        })
+    }
+
+    fn binning(&self) -> &Binning {
+        self.bins.0.get_or_init(|| {
+            let mut per: [Vec<f32>; N_FEATURES] = Default::default();
+            for t in &self.trees {
+                for (i, n) in t.nodes.iter().enumerate() {
+                    if !n.is_leaf(i) {
+                        per[(n.meta & FEAT_MASK) as usize].push(n.threshold);
                     }
                 }
-            });
+            }
+            std::sync::Arc::new(Binning::new(per))
+        })
+    }
+
+    /// Sums of the trees' leaf probabilities of every row, mapped through `f`.
+    fn predict_map<T: Copy + Send + Sync>(
+        &self,
+        x: &[Row],
+        fill: T,
+        f: impl Fn(&[f32; Label::COUNT]) -> T + Sync,
+        dedup: bool,
+    ) -> Vec<T> {
+        let mut out = vec![fill; x.len()];
+        let bins = self.binning();
+        if dedup && bins.usable() && x.len() >= 2 * LANES {
+            out.par_chunks_mut(DEDUP_CHUNK)
+                .zip(x.par_chunks(DEDUP_CHUNK))
+                .for_each(|(o, rows)| self.predict_distinct(bins, rows, o, &f));
+        } else {
+            out.par_chunks_mut(BLOCK)
+                .zip(x.par_chunks(BLOCK))
+                .for_each(|(o, rows)| self.predict_block(rows, o, &f));
+        }
         out
+    }
+
+    /// Every row walked (blocks of [`BLOCK`] rows so a tree stays in cache across them).
+    fn predict_block<T>(
+        &self,
+        rows: &[Row],
+        out: &mut [T],
+        f: &impl Fn(&[f32; Label::COUNT]) -> T,
+    ) {
+        let mut acc = [[0.0f32; Label::COUNT]; BLOCK];
+        for (rows, out) in rows.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+            let acc = &mut acc[..rows.len()];
+            acc.fill([0.0; Label::COUNT]);
+            self.accumulate(rows, acc);
+            for (o, a) in out.iter_mut().zip(acc.iter()) {
+                *o = f(a);
+            }
+        }
+    }
+
+    /// One walk per distinct bin key of the block; falls back to [`Self::predict_block`]
+    /// when the first rows are mostly distinct.
+    #[inline(never)]
+    fn predict_distinct<T: Copy>(
+        &self,
+        bins: &Binning,
+        rows: &[Row],
+        out: &mut [T],
+        f: &impl Fn(&[f32; Label::COUNT]) -> T,
+    ) {
+        let mut map: FastMap<u64, u32> =
+            FastMap::with_capacity_and_hasher(rows.len() / 4, Default::default());
+        let mut distinct: Vec<Row> = Vec::new();
+        let mut id: Vec<u32> = Vec::with_capacity(rows.len());
+        for (i, r) in rows.iter().enumerate() {
+            if i == PROBE_ROWS && distinct.len() * 4 > PROBE_ROWS * 3 {
+                return self.predict_block(rows, out, f);
+            }
+            let k = bins.key(r);
+            let fresh = distinct.len() as u32;
+            let u = if k == NO_KEY {
+                fresh // NaN in a used feature: walked on its own
+            } else {
+                *map.entry(k).or_insert(fresh)
+            };
+            if u == fresh {
+                distinct.push(*r);
+            }
+            id.push(u);
+        }
+        let mut acc = vec![[0.0f32; Label::COUNT]; distinct.len()];
+        // Blocks of rows through all trees: the block stays in L1, the trees in L2.
+        for (r, a) in distinct.chunks(BLOCK).zip(acc.chunks_mut(BLOCK)) {
+            self.accumulate(r, a);
+        }
+        let vals: Vec<T> = acc.iter().map(f).collect();
+        for (o, &u) in out.iter_mut().zip(&id) {
+            *o = vals[u as usize];
+        }
     }
 
     fn accumulate(&self, rows: &[Row], acc: &mut [[f32; Label::COUNT]]) {
@@ -576,23 +723,6 @@ impl RandomForest {
                 }
             }
         }
-    }
-
-    /// The most probable label of every row (ties go to the lower class index, as numpy's
-    /// argmax), in parallel.
-    pub fn predict(&self, x: &[Row]) -> Vec<Label> {
-        let mut out = vec![Label::Road; x.len()];
-        out.par_chunks_mut(BLOCK)
-            .zip(x.par_chunks(BLOCK))
-            .for_each(|(labels, rows)| {
-                let mut acc = [[0.0f32; Label::COUNT]; BLOCK];
-                let acc = &mut acc[..rows.len()];
-                self.accumulate(rows, acc);
-                for (l, a) in labels.iter_mut().zip(acc.iter()) {
-                    *l = argmax(a);
-                }
-            });
-        out
     }
 
     /// Serialises the model (magic, format version, postcard body).
@@ -668,8 +798,7 @@ impl RandomForest {
             for (i, n) in t.nodes.iter().enumerate() {
                 let c = (n.meta >> FEAT_BITS) as usize;
                 let f = (n.meta & FEAT_MASK) as usize;
-                let leaf = c == i && n.threshold == f32::INFINITY;
-                if !leaf
+                if !n.is_leaf(i)
                     && (c <= i || c + 1 >= t.nodes.len() || f >= N_FEATURES || n.threshold.is_nan())
                 {
                     return Err(Error::Invalid(format!(
@@ -689,6 +818,11 @@ impl RandomForest {
 }
 
 const BLOCK: usize = 256;
+/// Rows per de-duplicated block (blocks run in parallel).
+const DEDUP_CHUNK: usize = 16_384;
+/// After this many rows of a block, more than 3/4 distinct keys means de-duplication does
+/// not pay: the block is walked row by row.
+const PROBE_ROWS: usize = 2048;
 /// Rows walked in lock-step.
 const LANES: usize = 8;
 
@@ -757,6 +891,73 @@ mod tests {
             assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-4);
             assert_eq!(argmax(p), l);
         }
+    }
+
+    /// De-duplicated prediction gives bit-identical probabilities and identical labels to
+    /// walking every row: on rows with many repeated bins, on mostly distinct rows (the
+    /// row-by-row fallback), with NaN, ±0 and infinite values, and on tiny inputs.
+    #[test]
+    fn dedup_prediction_equals_walking_every_row() {
+        let (x, y) = toy(3000, 11);
+        let f = RandomForest::fit(&x, &y, &ForestParams::default()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        // Quantised rows: few distinct bins, repeated a lot.
+        let mut rows: Vec<Row> = (0..40_000)
+            .map(|_| {
+                [
+                    rng.random_range(0..8) as f32 * 0.4 - 0.5,
+                    0.25,
+                    rng.random_range(0..3) as f32,
+                    rng.random_range(0..12) as f32 * 2.5,
+                ]
+            })
+            .collect();
+        rows.extend([
+            [f32::NAN, 0.0, 0.0, 1.0],
+            [0.0, f32::NAN, -0.0, f32::NAN],
+            [-0.0, 0.0, 0.0, -0.0],
+            [f32::INFINITY, f32::NEG_INFINITY, 0.0, f32::INFINITY],
+        ]);
+        // Continuous rows: mostly distinct keys.
+        rows.extend(toy(20_000, 13).0);
+        let each = |x: &[Row]| f.predict_map(x, [0.0; Label::COUNT], |a| *a, false);
+        let dedup = |x: &[Row]| f.predict_map(x, [0.0; Label::COUNT], |a| *a, true);
+        let (a, b) = (dedup(&rows), each(&rows));
+        for (i, (p, q)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(
+                p.map(f32::to_bits),
+                q.map(f32::to_bits),
+                "row {i}: {:?}",
+                rows[i]
+            );
+        }
+        assert_eq!(f.predict(&rows), f.predict_each(&rows));
+        assert_eq!(f.predict_proba(&rows).len(), rows.len());
+        for n in [0, 1, 7, 17] {
+            assert_eq!(f.predict(&rows[..n]), f.predict_each(&rows[..n]));
+        }
+        assert!(f.distinct_keys(&rows[..40_000]).unwrap() < 8 * 3 * 12 + 1);
+        // Feature 1 carries no information here: whether it is split on is the forest's
+        // business, but every feature it splits on is reported.
+        let used = f.used_features();
+        assert!(used.contains(&0) && used.contains(&3), "{used:?}");
+    }
+
+    #[test]
+    fn unused_features_are_not_keyed() {
+        // Feature 1 constant in training: never split on, so it cannot change a prediction.
+        let (mut x, y) = toy(2000, 14);
+        for r in &mut x {
+            r[1] = 0.0;
+        }
+        let f = RandomForest::fit(&x, &y, &ForestParams::default()).unwrap();
+        assert!(!f.used_features().contains(&1));
+        let (t, _) = toy(500, 15);
+        let mut t2 = t.clone();
+        for r in &mut t2 {
+            r[1] = 123.0;
+        }
+        assert_eq!(f.predict(&t), f.predict(&t2));
     }
 
     #[test]

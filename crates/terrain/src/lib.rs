@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 pub mod bench;
+mod binning;
 pub mod cloud;
 pub mod experiment;
 pub mod features;

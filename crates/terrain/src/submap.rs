@@ -15,7 +15,7 @@
 //! in steady state.
 
 use crate::cloud::Point;
-use crate::features::{row, Accum, Row, VoxelSpec, VoxelStats};
+use crate::features::{row, stats_of, Row, VoxelSpec, VoxelStats};
 use crate::util::FastMap;
 use crate::{Error, Result};
 use nalgebra::{Isometry3, Point3};
@@ -95,14 +95,13 @@ struct Slot {
     key: [i64; 3],
     head: u16,
     len: u16,
-    /// z_min must be recomputed from the ring (the lowest point was evicted).
-    min_stale: bool,
+    /// Index of the voxel among the voxels the current frame touched.
+    local: u32,
     /// Frame number that last marked the statistics dirty.
     stamp: u64,
     /// Frame number that last inserted into the voxel.
     touch_stamp: u64,
-    /// Running sums over the ring's points (relative to the voxel origin).
-    acc: Accum,
+    /// Statistics of the ring's points, refreshed when the ring changes.
     stats: VoxelStats,
 }
 
@@ -127,8 +126,6 @@ pub struct FusedFrame {
     pub rows: Vec<Row>,
 }
 
-/// One hash shard of the map: voxels whose key hash falls in it. Shards are independent, so
-/// a frame is inserted into all of them in parallel.
 /// Voxel key → slot index, as a hash map of dense chunks (8³ voxels for cubes, 16² cells for
 /// columns): successive points of a scan fall in the same chunk, so most lookups are an array
 /// access in a 2 KB block instead of a random hash probe.
@@ -221,6 +218,8 @@ impl ChunkIndex {
     }
 }
 
+/// One shard of the map: the voxels whose chunk hashes to it. Shards are independent, so a
+/// frame is inserted into all of them in parallel.
 #[derive(Debug, Clone, Default)]
 struct Shard {
     map: ChunkIndex,
@@ -229,15 +228,39 @@ struct Shard {
     free: Vec<u32>,
     /// (time, voxels the frame touched) of the retained frames, oldest first.
     frames: VecDeque<(f64, Vec<u32>)>,
+    /// Per-frame scratch: local voxel index of each new point, new points grouped by voxel,
+    /// group offsets.
+    local_of: Vec<u32>,
+    grouped: Vec<u32>,
+    offsets: Vec<u32>,
+    /// The new points as the ring stores them, with their world z (for f0), in `mine` order.
+    incoming: Vec<(MapPoint, f64)>,
 }
 
-#[derive(Debug, Clone)]
+/// Refreshes the statistics of `sl` from the points in its ring.
+fn refresh(sl: &mut Slot, ring: &[MapPoint], spec: &VoxelSpec, need_eig: bool) {
+    let k = ring.len();
+    let (h, n) = (sl.head as usize, sl.len as usize);
+    let (a, b) = if h + n <= k {
+        (&ring[h..h + n], &ring[..0])
+    } else {
+        (&ring[h..], &ring[..h + n - k])
+    };
+    let mut st = stats_of(a.iter().chain(b).map(|m| m.rel), need_eig);
+    st.z_min += spec.origin(&sl.key)[2];
+    sl.stats = st;
+}
+
+/// A point of the incoming frame in the world frame, with its voxel key and shard
+/// ([`CROPPED`] when outside the crop).
+#[derive(Debug, Clone, Default)]
 struct Kept {
-    src: u32,
     p: Point,
     key: [i64; 3],
-    hash: u64,
+    shard: u32,
 }
+
+const CROPPED: u32 = u32::MAX;
 
 impl Shard {
     fn alloc(&mut self, key: [i64; 3], k: usize) -> u32 {
@@ -245,10 +268,9 @@ impl Shard {
             key,
             head: 0,
             len: 0,
-            min_stale: false,
+            local: 0,
             stamp: 0,
             touch_stamp: 0,
-            acc: Accum::default(),
             stats: VoxelStats::default(),
         };
         if let Some(s) = self.free.pop() {
@@ -261,22 +283,40 @@ impl Shard {
         }
     }
 
-    /// Removes the oldest point of slot `s`.
-    fn pop_oldest(&mut self, s: usize, k: usize) {
-        let base = s * k;
-        let sl = &mut self.slots[s];
-        let old = self.pts[base + sl.head as usize];
-        sl.acc
-            .remove(old.rel[0] as f64, old.rel[1] as f64, old.rel[2] as f64);
-        if old.rel[2] as f64 <= sl.acc.z_min() {
-            sl.min_stale = true;
+    /// Slot of voxel `key`, allocating it (and its chunk) if absent. `cache` maps a few
+    /// recent chunks to their ids (valid while no chunk is removed).
+    #[inline]
+    fn resolve(
+        &mut self,
+        key: &[i64; 3],
+        column: bool,
+        k: usize,
+        cache: &mut [([i64; 3], u32); CHUNK_CACHE],
+    ) -> u32 {
+        let (ch, cell) = chunk_of(key, column);
+        let h = shard_hash(&ch) as usize & (CHUNK_CACHE - 1);
+        let c = if cache[h].1 != NO_SLOT && cache[h].0 == ch {
+            cache[h].1
+        } else {
+            let c = self.map.chunk_id(ch);
+            cache[h] = (ch, c);
+            c
+        };
+        let e = self.map.cells[c as usize * CHUNK_CELLS + cell];
+        if e != NO_SLOT {
+            e
+        } else {
+            let s = self.alloc(*key, k);
+            self.map.insert_in(c, cell, s);
+            s
         }
-        sl.head = ((sl.head as usize + 1) % k) as u16;
-        sl.len -= 1;
     }
 
-    /// Inserts the kept points of this shard; returns (index in `kept`, slot) pairs.
+    /// Decays, inserts the kept points `mine` (indices into `kept`) of this shard and
+    /// refreshes the statistics of the voxels that changed; returns the feature row of every
+    /// point of `mine`, in its order.
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     fn insert(
         &mut self,
         kept: &[Kept],
@@ -288,122 +328,162 @@ impl Shard {
         t_rel: f32,
         cutoff: f64,
         cutoff_rel: f32,
-    ) -> Vec<(u32, u32)> {
+        need_eig: bool,
+    ) -> Vec<Row> {
         let column = spec.mode == crate::features::VoxelMode::Column;
-        let mut dirty: Vec<u32> = Vec::new();
-        // Decay: drop the points of expired frames, voxel by voxel.
-        while self.frames.front().is_some_and(|f| f.0 < cutoff) {
-            let Some((_, touched)) = self.frames.pop_front() else {
-                break;
-            };
-            for s in touched {
-                let su = s as usize;
-                if self.slots[su].len == 0 {
-                    continue;
-                }
-                let mut changed = false;
-                while self.slots[su].len > 0
-                    && self.pts[su * k + self.slots[su].head as usize].t < cutoff_rel
-                {
-                    self.pop_oldest(su, k);
-                    changed = true;
-                }
-                let sl = &mut self.slots[su];
-                if sl.len == 0 {
-                    let key = sl.key;
-                    let (ch, cell) = chunk_of(&key, column);
-                    self.map.remove(&ch, cell);
-                    sl.stamp = 0;
-                    self.free.push(s);
-                } else if changed && sl.stamp != stamp {
-                    sl.stamp = stamp;
-                    dirty.push(s);
-                }
-            }
-        }
-        // Insert.
-        let mut out = Vec::with_capacity(kept.len() / 2 + 16);
-        let mut touched = Vec::new();
+        // 1. Voxel of every new point (the touched voxels numbered in order of first touch),
+        //    and the point in the compact form the ring stores, in `mine` order.
+        let mut touched: Vec<u32> = Vec::new();
+        self.local_of.clear();
+        self.incoming.clear();
+        let mut cache = [([0i64; 3], NO_SLOT); CHUNK_CACHE];
         let mut last: Option<([i64; 3], u32)> = None;
-        let mut last_chunk: Option<([i64; 3], u32)> = None;
         for &i in mine {
             let q = &kept[i as usize];
             let s = match last {
                 Some((key, s)) if key == q.key => s,
                 _ => {
-                    let (ch, cell) = chunk_of(&q.key, column);
-                    let c = match last_chunk {
-                        Some((k0, c)) if k0 == ch => c,
-                        _ => {
-                            let c = self.map.chunk_id(ch);
-                            last_chunk = Some((ch, c));
-                            c
-                        }
-                    };
-                    let e = self.map.cells[c as usize * CHUNK_CELLS + cell];
-                    let s = if e != NO_SLOT {
-                        e
-                    } else {
-                        let s = self.alloc(q.key, k);
-                        self.map.insert_in(c, cell, s);
-                        s
-                    };
+                    let s = self.resolve(&q.key, column, k, &mut cache);
                     last = Some((q.key, s));
                     s
                 }
             };
-            let su = s as usize;
-            if self.slots[su].len as usize == k {
-                self.pop_oldest(su, k);
-            }
-            let o = spec.origin(&q.key);
-            let rel = [
-                (q.p.x - o[0]) as f32,
-                (q.p.y - o[1]) as f32,
-                (q.p.z - o[2]) as f32,
-            ];
-            let sl = &mut self.slots[su];
-            let at = su * k + (sl.head as usize + sl.len as usize) % k;
-            self.pts[at] = MapPoint {
-                rel,
-                intensity: q.p.intensity,
-                t: t_rel,
-            };
-            sl.len += 1;
-            sl.acc.add(rel[0] as f64, rel[1] as f64, rel[2] as f64);
+            let sl = &mut self.slots[s as usize];
             if sl.touch_stamp != stamp {
                 sl.touch_stamp = stamp;
+                sl.stamp = stamp;
+                sl.local = touched.len() as u32;
                 touched.push(s);
             }
-            if sl.stamp != stamp {
-                sl.stamp = stamp;
-                dirty.push(s);
-            }
-            out.push((i, s));
+            self.local_of.push(sl.local);
+            let o = spec.origin(&sl.key);
+            self.incoming.push((
+                MapPoint {
+                    rel: [
+                        (q.p.x - o[0]) as f32,
+                        (q.p.y - o[1]) as f32,
+                        (q.p.z - o[2]) as f32,
+                    ],
+                    intensity: q.p.intensity,
+                    t: t_rel,
+                },
+                q.p.z,
+            ));
         }
-        self.frames.push_back((time_s, touched));
-        // Statistics of the changed voxels.
+        // 2. Decay: the voxels of expired frames lose their expired points. Voxels this
+        //    frame touches are left to step 4, which has their ring in cache anyway.
+        let mut dirty: Vec<u32> = Vec::new();
+        while self.frames.front().is_some_and(|f| f.0 < cutoff) {
+            let Some((_, expired)) = self.frames.pop_front() else {
+                break;
+            };
+            for s in expired {
+                let su = s as usize;
+                let sl = &mut self.slots[su];
+                if sl.touch_stamp == stamp || sl.len == 0 {
+                    continue;
+                }
+                let ring = &self.pts[su * k..(su + 1) * k];
+                let before = sl.len;
+                pop_expired(sl, ring, cutoff_rel);
+                if sl.len == 0 {
+                    let (ch, cell) = chunk_of(&sl.key, column);
+                    sl.stamp = 0;
+                    self.map.remove(&ch, cell);
+                    self.free.push(s);
+                } else if sl.len != before && sl.stamp != stamp {
+                    sl.stamp = stamp;
+                    dirty.push(s);
+                }
+            }
+        }
+        // 3. Group the new points by voxel (counting sort, chronological inside a voxel).
+        self.offsets.clear();
+        self.offsets.resize(touched.len() + 1, 0);
+        for &l in &self.local_of {
+            self.offsets[l as usize + 1] += 1;
+        }
+        for t in 0..touched.len() {
+            self.offsets[t + 1] += self.offsets[t];
+        }
+        self.grouped.clear();
+        self.grouped.resize(mine.len(), 0);
+        {
+            let mut next = self.offsets.clone();
+            for (j, &l) in self.local_of.iter().enumerate() {
+                let at = &mut next[l as usize];
+                self.grouped[*at as usize] = j as u32;
+                *at += 1;
+            }
+        }
+        // 4. Per voxel: drop its expired points, push its new points into the ring (only the
+        //    newest k survive), refresh the statistics once, emit the rows of its new points.
+        let mut out = vec![[0.0f32; 4]; mine.len()];
+        for (t, &s) in touched.iter().enumerate() {
+            let su = s as usize;
+            let new = &self.grouped[self.offsets[t] as usize..self.offsets[t + 1] as usize];
+            let survive = &new[new.len().saturating_sub(k)..];
+            let sl = &mut self.slots[su];
+            let ring = &mut self.pts[su * k..(su + 1) * k];
+            pop_expired(sl, ring, cutoff_rel);
+            let evict = (sl.len as usize + survive.len()).saturating_sub(k);
+            sl.head = wrap(sl.head as usize + evict, k) as u16;
+            sl.len -= evict as u16;
+            let mut at = wrap(sl.head as usize + sl.len as usize, k);
+            for &j in survive {
+                ring[at] = self.incoming[j as usize].0;
+                at = wrap(at + 1, k);
+            }
+            sl.len += survive.len() as u16;
+            refresh(sl, ring, spec, need_eig);
+            let st = sl.stats;
+            for &j in new {
+                let (m, z) = &self.incoming[j as usize];
+                out[j as usize] = [
+                    (z - st.z_min) as f32,
+                    st.min_eigenvalue as f32,
+                    st.z_std as f32,
+                    m.intensity,
+                ];
+            }
+        }
+        // Voxels that only lost points to the decay.
         for s in dirty {
             let su = s as usize;
-            let sl = self.slots[su];
-            let mut acc = sl.acc;
-            if sl.min_stale {
-                let mut zm = f64::INFINITY;
-                for j in 0..sl.len as usize {
-                    zm = zm.min(self.pts[su * k + (sl.head as usize + j) % k].rel[2] as f64);
-                }
-                acc.set_z_min(zm);
-            }
-            let mut st = acc.finish();
-            st.z_min += spec.origin(&sl.key)[2];
-            let slm = &mut self.slots[su];
-            slm.acc = acc;
-            slm.min_stale = false;
-            slm.stats = st;
+            refresh(
+                &mut self.slots[su],
+                &self.pts[su * k..(su + 1) * k],
+                spec,
+                need_eig,
+            );
         }
+        self.frames.push_back((time_s, touched));
         out
     }
 }
+
+/// `i mod k` for `i < 2k` (no division in the ring loops).
+#[inline]
+fn wrap(i: usize, k: usize) -> usize {
+    if i >= k {
+        i - k
+    } else {
+        i
+    }
+}
+
+/// Drops the ring's points older than `cutoff_rel` (they are its oldest).
+#[inline]
+fn pop_expired(sl: &mut Slot, ring: &[MapPoint], cutoff_rel: f32) {
+    let k = ring.len();
+    while sl.len > 0 && ring[sl.head as usize].t < cutoff_rel {
+        sl.head = wrap(sl.head as usize + 1, k) as u16;
+        sl.len -= 1;
+    }
+}
+
+/// Chunks remembered by the per-frame lookup cache (a power of two).
+const CHUNK_CACHE: usize = 64;
 
 /// The fused voxel sub-map.
 #[derive(Debug, Clone)]
@@ -415,11 +495,17 @@ pub struct SubMap {
     time_s: f64,
     epoch_s: Option<f64>,
     robot: [f64; 3],
-    /// Reused per-frame buffer (no page faults for a fresh 8 MB vector every frame).
+    /// Reused per-frame buffers (no page faults for fresh multi-MB vectors every frame).
     scratch: Vec<Kept>,
+    /// Compute the smallest eigenvalue (feature f1); off when the classifier does not use it.
+    need_min_eigenvalue: bool,
 }
 
+/// Points per parallel block of the transform.
+const BLOCK: usize = 8192;
+
 const SHARD_BITS: u32 = 2;
+const SHARDS: usize = 1 << SHARD_BITS;
 
 impl SubMap {
     /// An empty map.
@@ -434,7 +520,17 @@ impl SubMap {
             epoch_s: None,
             robot: [0.0; 3],
             scratch: Vec::new(),
+            need_min_eigenvalue: true,
         })
+    }
+
+    /// Whether feature f1 (the smallest eigenvalue of each voxel's covariance, the costliest
+    /// statistic) is computed; when `false` it is reported as 0. [`TerrainPipeline`] turns it
+    /// off for a forest that never splits on f1, which leaves every label unchanged.
+    ///
+    /// [`TerrainPipeline`]: crate::pipeline::TerrainPipeline
+    pub fn set_min_eigenvalue(&mut self, compute: bool) {
+        self.need_min_eigenvalue = compute;
     }
 
     /// The parameters.
@@ -500,86 +596,135 @@ impl SubMap {
                 "sub-map insert: the pose is not finite".into(),
             ));
         }
-        crate::cloud::check_finite(points, std::path::Path::new("<sub-map frame>"))?;
-        self.time_s = time_s;
-        self.robot = [t.x, t.y, t.z];
-        self.frame_no += 1;
-        let stamp = self.frame_no;
+        if points.len() > u32::MAX as usize {
+            return Err(Error::Invalid(format!(
+                "sub-map insert: {} points in one frame (at most 2^32 - 1)",
+                points.len()
+            )));
+        }
         let p = self.params;
         let spec = p.voxel;
         let (rx, ry, rz) = (t.x, t.y, t.z);
         let r2 = p.crop_radius_m * p.crop_radius_m;
         let (zlo, zhi) = (rz - p.z_below_m, rz + p.z_above_m);
-        // 1. Transform, crop and key (parallel, order kept).
-        let mask = (1u64 << SHARD_BITS) - 1;
         let column = spec.mode == crate::features::VoxelMode::Column;
-        let mut kept = std::mem::take(&mut self.scratch);
-        kept.clear();
-        kept.par_extend(
-            points
-                .par_iter()
-                .enumerate()
-                .with_min_len(8192)
-                .filter_map(|(i, q)| {
-                    let w = sensor_to_world * Point3::new(q.x, q.y, q.z);
-                    let (dx, dy) = (w.x - rx, w.y - ry);
-                    if !(dx * dx + dy * dy <= r2 && w.z >= zlo && w.z <= zhi) {
+        // 1. Transform, crop and key, in parallel blocks written in place (no concatenation);
+        //    each block lists its kept points per shard.
+        let mut work = std::mem::take(&mut self.scratch);
+        work.resize(points.len(), Kept::default());
+        let blocks: Vec<Option<[Vec<u32>; SHARDS]>> = work
+            .par_chunks_mut(BLOCK)
+            .zip(points.par_chunks(BLOCK))
+            .enumerate()
+            .map(|(b, (out, pts))| {
+                let mut lists: [Vec<u32>; SHARDS] =
+                    std::array::from_fn(|_| Vec::with_capacity(pts.len() / SHARDS + 64));
+                for (j, (o, q)) in out.iter_mut().zip(pts).enumerate() {
+                    if !(q.x.is_finite()
+                        && q.y.is_finite()
+                        && q.z.is_finite()
+                        && q.intensity.is_finite())
+                    {
                         return None;
                     }
+                    let w = sensor_to_world * Point3::new(q.x, q.y, q.z);
+                    let (dx, dy) = (w.x - rx, w.y - ry);
                     let key = spec.key(w.x, w.y, w.z);
-                    Some(Kept {
-                        src: i as u32,
+                    let shard = if dx * dx + dy * dy <= r2 && w.z >= zlo && w.z <= zhi {
+                        let s = shard_of(&chunk_of(&key, column).0);
+                        lists[s as usize].push((b * BLOCK + j) as u32);
+                        s
+                    } else {
+                        CROPPED
+                    };
+                    *o = Kept {
                         p: Point::new(w.x, w.y, w.z, q.intensity),
                         key,
-                        hash: key_hash(&chunk_of(&key, column).0),
-                    })
-                }),
-        );
+                        shard,
+                    };
+                }
+                Some(lists)
+            })
+            .collect();
+        if blocks.iter().any(Option::is_none) {
+            self.scratch = work;
+            // Names the first bad point.
+            crate::cloud::check_finite(points, std::path::Path::new("<sub-map frame>"))?;
+            return Err(Error::Invalid("sub-map insert: non-finite point".into()));
+        }
+        let blocks: Vec<[Vec<u32>; SHARDS]> = blocks.into_iter().flatten().collect();
+        self.time_s = time_s;
+        self.robot = [t.x, t.y, t.z];
+        self.frame_no += 1;
+        let stamp = self.frame_no;
         // 2. Decay + insert + statistics, the shards in parallel.
         let epoch = *self.epoch_s.get_or_insert(time_s);
         let cutoff = time_s - p.decay_s;
         let (t_rel, cutoff_rel) = ((time_s - epoch) as f32, (cutoff - epoch) as f32);
         let k = self.k;
-        let mut buckets: Vec<Vec<u32>> =
-            vec![Vec::with_capacity(kept.len() / self.shards.len() + 16); self.shards.len()];
-        for (i, q) in kept.iter().enumerate() {
-            buckets[(q.hash & mask) as usize].push(i as u32);
-        }
-        let parts: Vec<Vec<(u32, u32)>> = self
+        let need_eig = self.need_min_eigenvalue;
+        let (work_ref, blocks_ref) = (&work, &blocks);
+        let shard_rows: Vec<Vec<Row>> = self
             .shards
             .par_iter_mut()
-            .zip(buckets.par_iter())
-            .map(|(sh, mine)| {
+            .enumerate()
+            .map(|(si, sh)| {
+                let mine: Vec<u32> = blocks_ref
+                    .iter()
+                    .flat_map(|b| b[si].iter().copied())
+                    .collect();
                 sh.insert(
-                    &kept, mine, k, &spec, stamp, time_s, t_rel, cutoff, cutoff_rel,
+                    work_ref, &mine, k, &spec, stamp, time_s, t_rel, cutoff, cutoff_rel, need_eig,
                 )
             })
             .collect();
-        let mut slot_of = vec![0u32; kept.len()];
-        for part in &parts {
-            for &(i, s) in part {
-                slot_of[i as usize] = s;
+        // 3. Kept points, their source index and rows, in frame order: block by block in
+        //    parallel, each block reading its shards' rows from its own offsets.
+        let mut cursor = vec![[0usize; SHARDS]; blocks.len() + 1];
+        for (b, lists) in blocks.iter().enumerate() {
+            for s in 0..SHARDS {
+                cursor[b + 1][s] = cursor[b][s] + lists[s].len();
             }
         }
-        // 3. Features of the frame's kept points.
-        let shards = &self.shards;
-        let rows: Vec<Row> = kept
-            .par_iter()
-            .zip(slot_of.par_iter())
-            .with_min_len(8192)
-            .map(|(q, &s)| {
-                row(
-                    &q.p,
-                    &shards[(q.hash & mask) as usize].slots[s as usize].stats,
-                )
-            })
-            .collect();
-        let frame = FusedFrame {
-            points: kept.par_iter().with_min_len(8192).map(|q| q.p).collect(),
-            source_index: kept.par_iter().with_min_len(8192).map(|q| q.src).collect(),
-            rows,
+        let kept_n: usize = cursor[blocks.len()].iter().sum();
+        let mut frame = FusedFrame {
+            points: vec![Point::default(); kept_n],
+            source_index: vec![0; kept_n],
+            rows: vec![[0.0; 4]; kept_n],
         };
-        self.scratch = kept;
+        {
+            let mut pieces = Vec::with_capacity(blocks.len());
+            let (mut pts, mut src, mut rows) = (
+                &mut frame.points[..],
+                &mut frame.source_index[..],
+                &mut frame.rows[..],
+            );
+            for b in 0..blocks.len() {
+                let n: usize = (0..SHARDS).map(|s| cursor[b + 1][s] - cursor[b][s]).sum();
+                let (p0, p1) = std::mem::take(&mut pts).split_at_mut(n);
+                let (s0, s1) = std::mem::take(&mut src).split_at_mut(n);
+                let (r0, r1) = std::mem::take(&mut rows).split_at_mut(n);
+                pieces.push((b, p0, s0, r0));
+                (pts, src, rows) = (p1, s1, r1);
+            }
+            let (work_ref, cursor, shard_rows) = (&work, &cursor, &shard_rows);
+            pieces.into_par_iter().for_each(|(b, pts, src, rows)| {
+                let mut at = cursor[b];
+                let mut o = 0;
+                let end = ((b + 1) * BLOCK).min(work_ref.len());
+                for (i, q) in work_ref[b * BLOCK..end].iter().enumerate() {
+                    if q.shard != CROPPED {
+                        let s = q.shard as usize;
+                        pts[o] = q.p;
+                        src[o] = (b * BLOCK + i) as u32;
+                        rows[o] = shard_rows[s][at[s]];
+                        at[s] += 1;
+                        o += 1;
+                    }
+                }
+            });
+        }
+        self.scratch = work;
         Ok(frame)
     }
 
@@ -632,14 +777,19 @@ impl SubMap {
     }
 }
 
+/// A multiplicative hash of a chunk's coordinates (well mixed in its top bits).
 #[inline]
-fn key_hash(k: &[i64; 3]) -> u64 {
-    use std::hash::Hasher;
-    let mut h = crate::util::FastHasher::default();
-    h.write_i64(k[0]);
-    h.write_i64(k[1]);
-    h.write_i64(k[2]);
-    h.finish()
+fn shard_hash(chunk: &[i64; 3]) -> u64 {
+    let h = (chunk[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (chunk[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (chunk[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+    h.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// Shard of a chunk: the top bits of its hash (the chunk cache uses the low bits).
+#[inline]
+fn shard_of(chunk: &[i64; 3]) -> u32 {
+    (shard_hash(chunk) >> (64 - SHARD_BITS)) as u32
 }
 
 /// A pose from a position (m) and yaw (rad, about z), the common 2-D robot case.
@@ -790,6 +940,67 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The retained points equal a brute-force model of the rules (per voxel: the newest
+    /// `max_points_per_voxel` points not older than `decay_s`), through ring overflow within
+    /// one frame, decay of re-touched and untouched voxels, and slot reuse.
+    #[test]
+    fn retained_points_follow_the_rules() {
+        use rand::{Rng, SeedableRng};
+        use std::collections::HashMap;
+        for voxel in [VoxelSpec::cube(0.5), VoxelSpec::column(1.0)] {
+            let params = SubMapParams {
+                decay_s: 0.25,
+                max_points_per_voxel: 5,
+                crop_radius_m: 100.0,
+                ..SubMapParams::for_voxel(voxel)
+            };
+            let mut m = SubMap::new(params).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+            let mut model: HashMap<[i64; 3], Vec<(f64, Point)>> = HashMap::new();
+            for f in 0..15 {
+                let t = 0.1 * f as f64;
+                // A drifting window: some voxels are re-touched, some expire untouched.
+                let x0 = 0.3 * f as f64;
+                let n = rng.random_range(50..400);
+                let pts: Vec<Point> = (0..n)
+                    .map(|_| {
+                        Point::new(
+                            x0 + rng.random_range(0.0..3.0),
+                            rng.random_range(0.0..2.0),
+                            rng.random_range(0.0..1.0),
+                            rng.random_range(0.0..1.0),
+                        )
+                    })
+                    .collect();
+                m.insert(&pts, &Isometry3::identity(), t).unwrap();
+                for p in &pts {
+                    model
+                        .entry(voxel.key(p.x, p.y, p.z))
+                        .or_default()
+                        .push((t, *p));
+                }
+                let mut want: Vec<[i64; 3]> = Vec::new();
+                for v in model.values_mut() {
+                    v.retain(|(tp, _)| *tp >= t - params.decay_s);
+                    let drop = v.len().saturating_sub(params.max_points_per_voxel);
+                    v.drain(..drop);
+                    want.extend(v.iter().map(|(_, p)| q(p)));
+                }
+                model.retain(|_, v| !v.is_empty());
+                let mut got: Vec<[i64; 3]> = m.points().iter().map(q).collect();
+                want.sort_unstable();
+                got.sort_unstable();
+                assert_eq!(got, want, "{voxel} frame {f}");
+                assert_eq!(m.voxel_count(), model.len(), "{voxel} frame {f}");
+            }
+        }
+    }
+
+    /// A point rounded to 0.1 mm (the map stores f32 offsets).
+    fn q(p: &Point) -> [i64; 3] {
+        [p.x, p.y, p.z].map(|v| (v * 1e4).round() as i64)
     }
 
     #[test]

@@ -86,10 +86,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         let kitti = kitti_throughput(
             &scans,
             &forest,
-            SubMapParams {
-                voxel,
-                ..Default::default()
-            },
+            SubMapParams::for_voxel(voxel),
             args.repeats,
         )?;
         let pooled_ref = r.map(|r| &r["pooled"]["n_jobs=2"]);
@@ -142,7 +139,7 @@ fn human(r: &Run) -> String {
     ));
     let k = &r.kitti;
     s.push_str(&format!(
-        "KITTI seq 00, {} scans x {} passes, {} points per pass, {} threads, load average {}:\n  features     {:.2} M points/s (sklearn/numpy {})\n  prediction   {:.2} M points/s wall, {} ns CPU per point = {} M points/s on {} free cores (sklearn n_jobs=2 {}; speed-up wall {}x, CPU-bound {}x; target >= 5x)\n  pipeline     {:.1} scans/s wall, median {:.1} ms, max {:.1} ms per scan; {} ms CPU per scan = {} scans/s on {} free cores (target >= {})\n  pipeline labels (road, impassable, obstacle): {:?}",
+        "KITTI seq 00, {} scans x {} passes, {} points per pass, {} threads, load average {}:\n  features     {:.2} M points/s (sklearn/numpy {})\n  prediction   {:.2} M points/s wall, {} ns CPU per point = {} M points/s on {} free cores (sklearn n_jobs=2 {}; speed-up wall {}x, CPU-bound {}x; target >= 5x)\n               one walk per distinct bin key ({} of the rows); walking every row: {:.2} M points/s ({}x sklearn)\n  pipeline     {:.1} scans/s wall, median {:.1} ms, max {:.1} ms per scan; {} ms CPU per scan = {} scans/s on {} free cores (target >= {})\n  pipeline labels (road, impassable, obstacle): {:?}",
         k.scans.len(),
         k.repeats,
         k.points,
@@ -157,6 +154,9 @@ fn human(r: &Run) -> String {
         opt(r.sklearn_kitti_predict_points_per_s, 1e-6, 2),
         opt(r.predict_speedup_vs_sklearn, 1.0, 1),
         opt(k.predict_points_per_s_cpu_bound.zip(r.sklearn_kitti_predict_points_per_s).map(|(a, b)| a / b), 1.0, 1),
+        opt(k.predict_distinct_fraction.map(|f| f * 100.0), 1.0, 1) + " %",
+        k.predict_each_points_per_s / 1e6,
+        opt(r.sklearn_kitti_predict_points_per_s.map(|s| k.predict_each_points_per_s / s), 1.0, 1),
         k.pipeline_scans_per_s,
         k.pipeline_ms_median,
         k.pipeline_ms_max,
