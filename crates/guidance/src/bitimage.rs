@@ -311,6 +311,24 @@ impl BitImage {
     }
 }
 
+/// A seeded pseudo-random image with about `density` % foreground (test helper).
+#[cfg(test)]
+pub(crate) fn pseudo_random(w: usize, h: usize, seed: u64, density: u64) -> BitImage {
+    let mut s = seed;
+    let mut img = BitImage::new(w, h);
+    for r in 0..h {
+        for c in 0..w {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if (s >> 33) % 100 < density {
+                img.set(r, c, true);
+            }
+        }
+    }
+    img
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -347,15 +347,26 @@ impl Grid {
         let mut occupied = 0usize;
         for r in 0..n {
             let row = img.row_mut(r);
-            let free = &self.free[r * n..(r + 1) * n];
-            let occ = &self.occ[r * n..(r + 1) * n];
-            for c in 0..n {
-                let (f, o) = (free[c], occ[c]);
-                if f >= m && f > o {
-                    row[c / 64] |= 1u64 << (c % 64);
-                } else if o >= m {
-                    occupied += 1;
+            let free = self.free[r * n..(r + 1) * n].chunks(64);
+            let occ = self.occ[r * n..(r + 1) * n].chunks(64);
+            // Branch-free, 64 cells per word (noisy grids would mispredict a branch per cell).
+            for ((word, free), occ) in row.iter_mut().zip(free).zip(occ) {
+                // Cell flags as bytes (a plain element-wise loop, which vectorises), then
+                // eight 0/1 bytes at a time packed into a byte of the word by one multiply.
+                let mut flags = [0u8; 64];
+                for ((t, &f), &o) in flags.iter_mut().zip(free).zip(occ) {
+                    let is_free = (f >= m) & (f > o);
+                    *t = is_free as u8 | (((o >= m) & !is_free) as u8) << 4;
                 }
+                let (mut fw, mut ow) = (0u64, 0u64);
+                for (b, eight) in flags.chunks_exact(8).enumerate() {
+                    let x = u64::from_le_bytes(eight.try_into().unwrap_or([0; 8]));
+                    let pack = |x: u64| x.wrapping_mul(0x0102_0408_1020_4080) >> 56;
+                    fw |= pack(x & 0x0101_0101_0101_0101) << (8 * b);
+                    ow |= pack((x >> 4) & 0x0101_0101_0101_0101) << (8 * b);
+                }
+                *word = fw;
+                occupied += ow.count_ones() as usize;
             }
         }
         (img, occupied)

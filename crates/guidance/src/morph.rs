@@ -186,9 +186,113 @@ pub fn open_with(img: &BitImage, fp: Rect, s: &mut MorphScratch) -> BitImage {
     apply(&e, fp, false, s)
 }
 
+/// Fill the holes of `img`: every 4-connected background region that does not touch the
+/// image border and has at most `max_area_px` pixels becomes foreground (`usize::MAX`
+/// fills every hole). 4-connected background is the dual of 8-connected foreground, so a
+/// filled region is exactly one that the foreground encloses. Thinning a region with holes
+/// gives a skeleton with a loop around each hole; filling the small holes (parked cars,
+/// trees and unobserved patches inside the road) leaves a tree-shaped skeleton. Not part
+/// of the authors' pipeline; a pixel flood fill, about a millisecond on 400 × 400.
+pub fn fill_holes(img: &BitImage, max_area_px: usize) -> BitImage {
+    let (w, h) = (img.width(), img.height());
+    let mut out = img.clone();
+    if w == 0 || h == 0 || max_area_px == 0 {
+        return out;
+    }
+    let mut seen = img.clone(); // foreground counts as seen
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    let mut region: Vec<(usize, usize)> = Vec::new();
+    // Flood `start`'s background region, collecting it in `region`; returns whether it
+    // touches the border.
+    let mut flood =
+        |start: (usize, usize), seen: &mut BitImage, region: &mut Vec<(usize, usize)>| -> bool {
+            region.clear();
+            stack.clear();
+            seen.set(start.0, start.1, true);
+            stack.push(start);
+            let mut border = false;
+            while let Some((r, c)) = stack.pop() {
+                region.push((r, c));
+                border |= r == 0 || c == 0 || r + 1 == h || c + 1 == w;
+                let nbrs = [
+                    (r.wrapping_sub(1), c),
+                    (r + 1, c),
+                    (r, c.wrapping_sub(1)),
+                    (r, c + 1),
+                ];
+                for (qr, qc) in nbrs {
+                    if qr < h && qc < w && !seen.get(qr, qc) {
+                        seen.set(qr, qc, true);
+                        stack.push((qr, qc));
+                    }
+                }
+            }
+            border
+        };
+    for r in 0..h {
+        for c in 0..w {
+            if seen.get(r, c) {
+                continue;
+            }
+            let border = flood((r, c), &mut seen, &mut region);
+            if !border && region.len() <= max_area_px {
+                for &(pr, pc) in &region {
+                    out.set(pr, pc, true);
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bitimage::pseudo_random;
+
+    #[test]
+    fn holes_are_filled_up_to_the_area() {
+        // A 20 × 20 square ring (wall 2 px) with a 16 × 16 hole, and a 1-px hole in a block.
+        let mut img = BitImage::new(40, 30);
+        for r in 2..22 {
+            for c in 2..22 {
+                let wall = !(4..20).contains(&r) || !(4..20).contains(&c);
+                img.set(r, c, wall);
+            }
+        }
+        for r in 5..10 {
+            for c in 26..36 {
+                img.set(r, c, (r, c) != (7, 30));
+            }
+        }
+        // A notch open to the border is not a hole.
+        for c in 0..40 {
+            img.set(27, c, c != 10);
+        }
+        let all = fill_holes(&img, usize::MAX);
+        assert!(all.get(10, 10) && all.get(7, 30));
+        assert_eq!(all.count_ones(), img.count_ones() + 16 * 16 + 1);
+        let small = fill_holes(&img, 10);
+        assert!(!small.get(10, 10) && small.get(7, 30));
+        assert_eq!(fill_holes(&img, 0), img);
+        // Diagonal gaps let 4-connected background through? No: a diagonal-only gap in the
+        // foreground still encloses (8-connected foreground).
+        let mut diag = BitImage::new(5, 5);
+        for (r, c) in [
+            (0, 2),
+            (1, 1),
+            (1, 3),
+            (2, 0),
+            (2, 4),
+            (3, 1),
+            (3, 3),
+            (4, 2),
+        ] {
+            diag.set(r, c, true);
+        }
+        assert!(fill_holes(&diag, usize::MAX).get(2, 2));
+        assert_eq!(fill_holes(&BitImage::new(0, 0), 5).len(), 0);
+    }
 
     /// Direct definition, for checking the word-parallel version.
     fn naive(img: &BitImage, fp: Rect, erode: bool) -> BitImage {
@@ -221,22 +325,6 @@ mod tests {
             }
         }
         out
-    }
-
-    fn pseudo_random(w: usize, h: usize, seed: u64, density: u64) -> BitImage {
-        let mut s = seed;
-        let mut img = BitImage::new(w, h);
-        for r in 0..h {
-            for c in 0..w {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                if (s >> 33) % 100 < density {
-                    img.set(r, c, true);
-                }
-            }
-        }
-        img
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use crate::bitimage::BitImage;
 use crate::exits::{hull_vertices, largest_component, prune_spurs, ExitWindow};
 use crate::grid::Grid;
-use crate::morph::{close_with, open_with, MorphScratch, Rect};
+use crate::morph::{close_with, fill_holes, open_with, MorphScratch, Rect};
 use crate::score::{score, ScoreMethod};
 use crate::thin::{Thinner, ThinningTable};
 use serde::{Deserialize, Serialize};
@@ -22,6 +22,10 @@ pub struct GuidanceParams {
     /// Delete skeleton spurs shorter than this many pixels before the hull (0 = off, the
     /// authors' pipeline).
     pub prune_spurs_px: usize,
+    /// Before thinning, fill holes of the opened road image up to this many pixels
+    /// ([`crate::morph::fill_holes`]; 0 = off, the authors' pipeline).
+    #[serde(default)]
+    pub fill_holes_px: usize,
     /// A skeleton component smaller than this (pixels) is no road: fall back.
     pub min_skeleton_px: usize,
     /// A grid whose known cells are at least this fraction road has no structure: fall back.
@@ -46,6 +50,7 @@ impl Default for GuidanceParams {
             open: Rect::square(5),
             thinning: ThinningTable::ScikitImage,
             prune_spurs_px: 0,
+            fill_holes_px: 0,
             min_skeleton_px: 20,
             all_road_fraction: 0.98,
             exit_window_s: 3.0,
@@ -111,7 +116,7 @@ pub struct Stages {
     pub road: BitImage,
     /// After the closing.
     pub closed: BitImage,
-    /// After the opening.
+    /// After the opening (and the hole filling, when [`GuidanceParams::fill_holes_px`] > 0).
     pub opened: BitImage,
     /// Zhang–Suen skeleton.
     pub skeleton: BitImage,
@@ -160,7 +165,10 @@ impl Guidance {
     /// Run the image stages on a road image (no state is changed except buffers).
     pub fn stages(&mut self, road: BitImage) -> Stages {
         let closed = close_with(&road, self.params.close, &mut self.scratch);
-        let opened = open_with(&closed, self.params.open, &mut self.scratch);
+        let mut opened = open_with(&closed, self.params.open, &mut self.scratch);
+        if self.params.fill_holes_px > 0 {
+            opened = fill_holes(&opened, self.params.fill_holes_px);
+        }
         let skeleton = self.thinner.thin(&opened);
         let component = if self.params.prune_spurs_px > 0 {
             largest_component(&prune_spurs(&skeleton, self.params.prune_spurs_px))

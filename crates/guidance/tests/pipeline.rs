@@ -123,3 +123,60 @@ fn bad_input_keeps_the_osm_waypoint() {
     assert_eq!((c.source, c.waypoint), (ChoiceSource::OsmFallback, far));
     assert!(c.reason.unwrap().contains("40"));
 }
+
+#[test]
+fn tiny_road_and_degenerate_grids_keep_the_osm_waypoint() {
+    let osm = [5.0, 7.0];
+    let robot = RobotPose::new(0.0, 0.0, 0.0);
+    let mut g = Guidance::new(GuidanceParams::default());
+    // A few road cells among obstacles: the opening erases them, nothing to follow.
+    let mut tiny = Grid::new(GridParams::default(), [0.0, 0.0]).unwrap();
+    tiny.insert([-10.0, -10.0], PointClass::Blocked);
+    tiny.insert([0.05, 0.05], PointClass::Road);
+    tiny.insert([0.15, 0.05], PointClass::Road);
+    let c = g.step(&tiny, robot, osm, 0.0);
+    assert_eq!((c.source, c.waypoint), (ChoiceSource::OsmFallback, osm));
+    assert!(c.reason.unwrap().contains("skeleton too small"));
+
+    // A grid of one cell, all road: no panic, fallback.
+    let one = Grid::new(
+        GridParams {
+            size_m: 0.1,
+            ..GridParams::default()
+        },
+        [0.0, 0.0],
+    )
+    .unwrap();
+    let c = g.step(&one, robot, osm, 0.1);
+    assert_eq!(c.source, ChoiceSource::OsmFallback);
+
+    // A full-size grid that is all road (the 400 × 400 case).
+    let img = image::GrayImage::from_pixel(400, 400, image::Luma([255]));
+    let all = Grid::from_gray(&img, 0.1, [0.0, 0.0]).unwrap();
+    let c = g.step(&all, robot, osm, 0.2);
+    assert_eq!((c.source, c.waypoint), (ChoiceSource::OsmFallback, osm));
+    assert!(c.reason.unwrap().contains("all road"));
+
+    // An empty picture is an error, not a panic.
+    assert!(Grid::from_gray(&image::GrayImage::new(0, 0), 0.1, [0.0, 0.0]).is_err());
+
+    // A non-finite OSM waypoint or time: kept, with a reason.
+    let c = g.step(&all, robot, [f64::NAN, 1.0], 0.3);
+    assert_eq!(c.source, ChoiceSource::OsmFallback);
+    assert!(c.reason.unwrap().contains("non-finite"));
+    let c = g.step(&all, robot, osm, f64::INFINITY);
+    assert_eq!(c.source, ChoiceSource::OsmFallback);
+
+    // The clock going backwards on a good grid does not panic and still chooses an exit.
+    let t = {
+        let img = image::GrayImage::from_fn(400, 400, |x, y| {
+            let road = (170..230).contains(&y) || ((170..230).contains(&x) && y < 200);
+            image::Luma([if road { 255 } else { 0 }])
+        });
+        Grid::from_gray(&img, 0.1, [0.0, 0.0]).unwrap()
+    };
+    let a = g.step(&t, robot, [2.0, 25.0], 5.0);
+    let b = g.step(&t, robot, [2.0, 25.0], 1.0);
+    assert_eq!(a.source, ChoiceSource::Exit, "{:?}", a.reason);
+    assert_eq!(b.source, ChoiceSource::Exit, "{:?}", b.reason);
+}

@@ -78,6 +78,11 @@ pub struct LoopParams {
     pub lidar_close_px: usize,
     /// With [`SensorModel::Lidar`]: spur pruning length, pixels.
     pub lidar_prune_spurs_px: usize,
+    /// With [`SensorModel::Lidar`]: opening footprint side, pixels.
+    pub lidar_open_px: usize,
+    /// With [`SensorModel::Lidar`]: holes of the opened road image up to this many pixels
+    /// are filled before thinning (0 = off).
+    pub lidar_fill_holes_px: usize,
     /// How the nominal OSM offset moves the true roads.
     pub offset_model: OffsetModel,
     /// Wavelength of the OSM offset field, metres.
@@ -111,6 +116,8 @@ impl Default for LoopParams {
             lidar_splat_m: 0.3,
             lidar_close_px: 12,
             lidar_prune_spurs_px: 40,
+            lidar_open_px: 11,
+            lidar_fill_holes_px: 0,
             offset_model: OffsetModel::Lateral,
             offset_wavelength_m: 250.0,
             offset_variation_m: 1.0,
@@ -420,10 +427,13 @@ pub fn run_with_snapshots(
     let osm_roads = TrueRoads::new(&graph, &|q| q, SEARCH_M);
     let mut p = *p;
     if p.sensor == SensorModel::Lidar {
-        // The LiDAR grid has holes (parked cars) and wide paved areas: a larger closing and
-        // spur pruning (documented in docs/results/guidance.md).
+        // The LiDAR grid has holes (parked cars), sparse far returns and wide paved areas: a
+        // larger closing and opening and spur pruning (documented in
+        // docs/results/guidance.md).
         p.guidance.close = guidance::Rect::square(p.lidar_close_px);
         p.guidance.prune_spurs_px = p.lidar_prune_spurs_px;
+        p.guidance.open = guidance::Rect::square(p.lidar_open_px);
+        p.guidance.fill_holes_px = p.lidar_fill_holes_px;
     }
     let p = &p;
     let mut lidar = match (p.sensor, method) {

@@ -4,6 +4,7 @@
 
 use super::{BadInput, Output};
 use anyhow::Context;
+use guidance::exits::{hull_vertices, largest_component};
 use guidance::morph::{close, open, Rect};
 use guidance::thin::{Thinner, ThinningTable};
 use guidance::{BitImage, Grid, Guidance, GuidanceParams, RobotPose};
@@ -43,6 +44,28 @@ pub struct Args {
     /// With `--closed-loop`: route length, metres.
     #[arg(long, default_value_t = 1500.0)]
     pub route_length: f64,
+    /// With `--closed-loop`: instead of the table, drive with guidance only (first offset)
+    /// and write the stage pictures of every `--snapshot-every`-th frame into this folder.
+    #[arg(long)]
+    pub snapshots: Option<PathBuf>,
+    /// With `--sensor lidar`: closing footprint side, pixels (default: the loop's).
+    #[arg(long)]
+    pub lidar_close: Option<usize>,
+    /// With `--sensor lidar`: opening footprint side, pixels.
+    #[arg(long)]
+    pub lidar_open: Option<usize>,
+    /// With `--sensor lidar`: fill holes of the opened road image up to this many pixels.
+    #[arg(long)]
+    pub lidar_fill_holes: Option<usize>,
+    /// With `--sensor lidar`: prune skeleton spurs shorter than this many pixels.
+    #[arg(long)]
+    pub lidar_prune: Option<usize>,
+    /// With `--sensor lidar`: splat radius of each classified point, metres.
+    #[arg(long)]
+    pub lidar_splat: Option<f64>,
+    /// With `--snapshots`: write every this many guidance frames.
+    #[arg(long, default_value_t = 25)]
+    pub snapshot_every: usize,
 }
 
 /// scikit-image 0.26.0 times per call on the reference images (reference README).
@@ -181,6 +204,22 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     // A whole frame on a 400 × 400 grid made from the image (road = free, rest occupied):
     // road extraction, closing, opening, thinning, component, hull, scoring, smoothing.
     let grid = Grid::from_gray(&img.to_gray(), 0.1, [0.0, 0.0]).context("building the grid")?;
+    // The other stages of the frame, one by one (where the frame's time goes).
+    rows.push(row(
+        "grid -> road image (free cells)",
+        time_ms(reps, || {
+            std::hint::black_box(grid.road_image_and_occupied());
+        }),
+        None,
+    ));
+    let skel = th.thin(&o5);
+    rows.push(row(
+        "largest component + hull (skeleton of open5)",
+        time_ms(reps, || {
+            std::hint::black_box(hull_vertices(&largest_component(&skel)));
+        }),
+        None,
+    ));
     let mut g = Guidance::new(GuidanceParams::default());
     let mut t = 0.0;
     let frame = time_ms(reps, || {
@@ -288,12 +327,32 @@ fn closed_loop(args: &Args, out: Output) -> anyhow::Result<()> {
             BadInput("--route-length must be > 0 and --offsets finite and >= 0".into()).into(),
         );
     }
+    let d = LoopParams::default();
     let params = LoopParams {
         sensor,
         offset_model,
         route_length_m: args.route_length,
-        ..LoopParams::default()
+        lidar_close_px: args.lidar_close.unwrap_or(d.lidar_close_px),
+        lidar_open_px: args.lidar_open.unwrap_or(d.lidar_open_px),
+        lidar_fill_holes_px: args.lidar_fill_holes.unwrap_or(d.lidar_fill_holes_px),
+        lidar_prune_spurs_px: args.lidar_prune.unwrap_or(d.lidar_prune_spurs_px),
+        lidar_splat_m: args.lidar_splat.unwrap_or(d.lidar_splat_m),
+        ..d
     };
+    if let Some(dir) = &args.snapshots {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let offset = args.offsets.first().copied().unwrap_or(5.0);
+        let r = sim::guidance_loop::run_with_snapshots(
+            offset,
+            sim::guidance_loop::Method::Guidance,
+            &params,
+            args.seed,
+            Some((dir.as_path(), args.snapshot_every)),
+        )
+        .context("closed-loop guidance drive with snapshots")?;
+        let md = sim::guidance_loop::markdown_table(std::slice::from_ref(&r), &params, args.seed);
+        return out.emit(&r, || format!("{md}\nstage pictures in {}", dir.display()));
+    }
     let table = sim::guidance_loop::compare(&args.offsets, &params, args.seed)
         .context("closed-loop guidance experiment")?;
     let md = sim::guidance_loop::markdown_table(&table, &params, args.seed);
