@@ -36,6 +36,14 @@ pub struct MissionState<'a> {
     pub odometry_var_per_m: [f64; 3],
     /// Covariance of a loop-closure measurement, order x, y, yaw.
     pub loop_closure_cov: [[f64; 3]; 3],
+    /// Loop-closure detection model: a revisit is recognised only within this true distance
+    /// of an old keyframe, metres.
+    pub loop_radius_m: f64,
+    /// Loop-closure detection model: probability that one keyframe at distance 0 from an old
+    /// keyframe is recognised (falling as `1 − (d / loop_radius_m)²` with distance `d`).
+    pub loop_detection_probability: f64,
+    /// Distance between keyframes, metres (how many detection attempts a passage gives).
+    pub keyframe_spacing_m: f64,
     /// Read-only view of the SLAM back end, for strategies that query it.
     pub slam: &'a dyn SlamView,
 }

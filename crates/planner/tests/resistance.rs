@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use planner::alc::resistance::ResistanceAlc;
+use planner::alc::resistance::{ResistanceAlc, ResistanceParams};
 use planner::{Decision, MissionState, Strategy};
 
 fn with_slam<'a>(f: &'a Fixture, slam: &'a AnchoredSlam) -> MissionState<'a> {
@@ -18,15 +18,7 @@ fn with_slam<'a>(f: &'a Fixture, slam: &'a AnchoredSlam) -> MissionState<'a> {
 
 #[test]
 fn detours_to_an_anchored_place_when_the_plan_closes_no_loop_soon() {
-    let g = paper_example();
-    let r1 = route_through(&g, &ix(&[1, 2, 3, 4, 5, 2, 3, 4, 6, 7, 8, 11]));
-    // A wasteful rest that revisits nothing for 450 m.
-    let rest = route_through(&g, &ix(&[11, 10, 9, 8, 7, 8, 11, 12, 6, 12, 1]));
-    let f = Fixture::new(g, r1, rest, 6.0);
-    let slam = AnchoredSlam {
-        current: f.slam.keyframes - 1,
-        var_current: 36.0,
-    };
+    let (f, slam) = wasteful_rest();
     let st = with_slam(&f, &slam);
     let mut s = ResistanceAlc::default();
     match s.decide(&st) {
@@ -75,4 +67,65 @@ fn small_uncertainty_does_not_pay_for_a_detour() {
     let st = with_slam(&f, &slam);
     let mut s = ResistanceAlc::default();
     assert_eq!(s.decide(&st), Decision::Continue);
+}
+
+/// At node 11 of the worked example with a wasteful rest that revisits nothing for 450 m, every
+/// old keyframe well anchored and the current pose 6 m uncertain.
+fn wasteful_rest() -> (Fixture, AnchoredSlam) {
+    let g = paper_example();
+    let r1 = route_through(&g, &ix(&[1, 2, 3, 4, 5, 2, 3, 4, 6, 7, 8, 11]));
+    let rest = route_through(&g, &ix(&[11, 10, 9, 8, 7, 8, 11, 12, 6, 12, 1]));
+    let f = Fixture::new(g, r1, rest, 6.0);
+    let slam = AnchoredSlam {
+        current: f.slam.keyframes - 1,
+        var_current: 36.0,
+    };
+    (f, slam)
+}
+
+#[test]
+fn a_detector_that_rarely_recognises_places_makes_detours_pay_less() {
+    let (f, slam) = wasteful_rest();
+    let st = with_slam(&f, &slam);
+    let mut sure = ResistanceAlc::default();
+    assert!(matches!(sure.decide(&st), Decision::Replace { .. }));
+    let saving_sure = sure.replans()[0].score;
+    // A detector that almost never fires: the expected benefit p × benefit vanishes.
+    let never = MissionState {
+        loop_detection_probability: 1e-4,
+        ..st
+    };
+    let mut s = ResistanceAlc::default();
+    assert_eq!(s.decide(&never), Decision::Continue);
+    // A weak one (about one passage in three): a detour may still pay, but less.
+    let weak = MissionState {
+        loop_detection_probability: 0.03,
+        ..st
+    };
+    let mut s = ResistanceAlc::default();
+    if let Decision::Replace { .. } = s.decide(&weak) {
+        assert!(s.replans()[0].score < saving_sure);
+    }
+}
+
+#[test]
+fn no_detour_beyond_the_length_budget_or_without_a_clear_saving() {
+    let (f, slam) = wasteful_rest();
+    let st = with_slam(&f, &slam);
+    // The wasteful rest is longer than the detour's: a budget of 0 still allows it (extra < 0).
+    let mut s = ResistanceAlc::new(ResistanceParams {
+        length_budget: 0.0,
+        ..ResistanceParams::default()
+    });
+    assert!(matches!(s.decide(&st), Decision::Replace { .. }));
+    assert!(s.replans()[0].extra_m <= 0.0);
+    // Asking for a net saving of 100 × the plan's error integral (the net includes the
+    // shorter rest's length credit, so 1 × is reachable here): never.
+    let mut s = ResistanceAlc::new(ResistanceParams {
+        min_saving: 100.0,
+        ..ResistanceParams::default()
+    });
+    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.replans().len(), 1, "evaluated, declined");
+    assert_eq!(s.replans()[0].chosen, None);
 }

@@ -138,57 +138,108 @@ struct Series<'a> {
     results: &'a [&'a MissionResult],
 }
 
+/// A chart of a per-keyframe quantity against travelled distance.
+type DistChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The frame shared by the plots against travelled distance: white background, caption,
+/// x from 0 to the longest mission, y from 0 to `y.0` with a label area of `y.1` pixels and
+/// the description `y.2`, mesh, and an optional y-label format.
+fn distance_chart<'a, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, Shift>,
+    rs: &[&MissionResult],
+    caption: &str,
+    y: (f64, u32, &str),
+    y_fmt: Option<&dyn Fn(&f64) -> String>,
+) -> std::result::Result<DistChart<'a, DB>, String> {
+    root.fill(&WHITE).map_err(err)?;
+    let xmax = nice_max(
+        rs.iter()
+            .flat_map(|r| r.keyframes.last())
+            .map(|k| k.travelled_m)
+            .fold(0.0, f64::max),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, (FAMILY, 22))
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(y.1)
+        .build_cartesian_2d(0.0..xmax, 0.0..y.0)
+        .map_err(err)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc("travelled distance (m)")
+        .y_desc(y.2)
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 15));
+    if let Some(f) = y_fmt {
+        mesh.y_label_formatter(f);
+    }
+    mesh.draw().map_err(err)?;
+    Ok(chart)
+}
+
+/// The legend box of a distance chart (upper left).
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut DistChart<'a, DB>) -> DrawResult {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((FAMILY, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
+/// A labelled line series on a distance chart, with its legend key.
+fn draw_line<'a, DB: DrawingBackend + 'a>(
+    chart: &mut DistChart<'a, DB>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    style: ShapeStyle,
+    label: String,
+) -> DrawResult {
+    chart
+        .draw_series(LineSeries::new(points, style))
+        .map_err(err)?
+        .label(label)
+        .legend(line_key(style));
+    Ok(())
+}
+
+/// A legend key: a short line in `style`.
+fn line_key(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)
+}
+
 struct UncertaintyPlot<'a>(Series<'a>);
 
 impl Draw for UncertaintyPlot<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(err)?;
         let rs = self.0.results;
-        let xmax = nice_max(
-            rs.iter()
-                .flat_map(|r| r.keyframes.last())
-                .map(|k| k.travelled_m)
-                .fold(0.0, f64::max),
-        );
         let ymax = nice_max(
             rs.iter()
                 .map(|r| r.metrics.max_uncertainty_dopt)
                 .fold(0.0, f64::max),
         );
-        let mut chart = ChartBuilder::on(root)
-            .caption("Uncertainty of the current pose", (FAMILY, 22))
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("travelled distance (m)")
-            .y_desc("D-opt  det(Σ)^(1/3)  (x, y, yaw)")
-            .label_style((FAMILY, 14))
-            .axis_desc_style((FAMILY, 15))
-            .y_label_formatter(&|v| format!("{v:.2e}"))
-            .draw()
-            .map_err(err)?;
+        let mut chart = distance_chart(
+            root,
+            rs,
+            "Uncertainty of the current pose",
+            (ymax, 70, "D-opt  det(Σ)^(1/3)  (x, y, yaw)"),
+            Some(&|v: &f64| format!("{v:.2e}")),
+        )?;
         for (i, r) in rs.iter().enumerate() {
             let c = colour(i);
-            chart
-                .draw_series(LineSeries::new(
-                    r.keyframes
-                        .iter()
-                        .map(|k| (k.travelled_m, k.uncertainty_dopt)),
-                    c.stroke_width(2),
-                ))
-                .map_err(err)?
-                .label(format!(
-                    "{} ({} closures)",
-                    r.strategy,
-                    r.loop_closures.len()
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+            draw_line(
+                &mut chart,
+                r.keyframes
+                    .iter()
+                    .map(|k| (k.travelled_m, k.uncertainty_dopt)),
+                c.stroke_width(2),
+                format!("{} ({} closures)", r.strategy, r.loop_closures.len()),
+            )?;
             chart
                 .draw_series(r.loop_closures.iter().filter_map(|lc| {
                     r.keyframes
@@ -197,15 +248,7 @@ impl Draw for UncertaintyPlot<'_> {
                 }))
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        Ok(())
+        draw_legend(&mut chart)
     }
 }
 
@@ -213,52 +256,33 @@ struct ApePlot<'a>(Series<'a>);
 
 impl Draw for ApePlot<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(err)?;
         let rs = self.0.results;
-        let xmax = nice_max(
-            rs.iter()
-                .flat_map(|r| r.keyframes.last())
-                .map(|k| k.travelled_m)
-                .fold(0.0, f64::max),
-        );
         let ymax = nice_max(
             rs.iter()
                 .flat_map(|r| r.keyframes.iter())
                 .map(|k| k.online_error_m.max(k.final_error_m))
                 .fold(0.0, f64::max),
         );
-        let mut chart = ChartBuilder::on(root)
-            .caption("Position error (APE, translation)", (FAMILY, 22))
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..xmax, 0.0..ymax)
-            .map_err(err)?;
-        chart
-            .configure_mesh()
-            .x_desc("travelled distance (m)")
-            .y_desc("error (m)")
-            .label_style((FAMILY, 14))
-            .axis_desc_style((FAMILY, 15))
-            .draw()
-            .map_err(err)?;
+        let mut chart = distance_chart(
+            root,
+            rs,
+            "Position error (APE, translation)",
+            (ymax, 60, "error (m)"),
+            None,
+        )?;
         for (i, r) in rs.iter().enumerate() {
             let c = colour(i);
-            chart
-                .draw_series(LineSeries::new(
-                    r.keyframes
-                        .iter()
-                        .map(|k| (k.travelled_m, k.online_error_m)),
-                    c.stroke_width(2),
-                ))
-                .map_err(err)?
-                .label(format!(
+            draw_line(
+                &mut chart,
+                r.keyframes
+                    .iter()
+                    .map(|k| (k.travelled_m, k.online_error_m)),
+                c.stroke_width(2),
+                format!(
                     "{} online (rmse {:.2} m)",
                     r.strategy, r.metrics.online_ape.rmse
-                ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                ),
+            )?;
             chart
                 .draw_series(DashedLineSeries::new(
                     r.keyframes.iter().map(|k| (k.travelled_m, k.final_error_m)),
@@ -271,19 +295,9 @@ impl Draw for ApePlot<'_> {
                     "{} final (rmse {:.2} m)",
                     r.strategy, r.metrics.final_ape.rmse
                 ))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.mix(0.7).stroke_width(1))
-                });
+                .legend(line_key(c.mix(0.7).stroke_width(1)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-        Ok(())
+        draw_legend(&mut chart)
     }
 }
 

@@ -458,6 +458,9 @@ pub fn run_mission_observed(
                 keyframe_at_node: &keyframe_at_node,
                 odometry_var_per_m: var_per_m,
                 loop_closure_cov: loop_cov,
+                loop_radius_m: config.loops.radius_m,
+                loop_detection_probability: config.loops.detection_probability,
+                keyframe_spacing_m: d,
                 slam: &slam,
             };
             let td = Instant::now();

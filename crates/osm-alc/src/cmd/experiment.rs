@@ -52,15 +52,36 @@ pub struct Args {
     /// `paper`: trigger threshold as a raw D-opt value (overrides --paper-threshold-m).
     #[arg(long)]
     pub paper_threshold_dopt: Option<f64>,
+    /// `paper`: re-arm the trigger once the uncertainty fell below this fraction of the
+    /// threshold (hysteresis, see docs/planner.md; default 0.5).
+    #[arg(long)]
+    pub paper_rearm_ratio: Option<f64>,
+    /// `paper`: ... or once the robot drove this far past the reached loop target, metres
+    /// (default 400; 0 = the literal reading, which thrashes).
+    #[arg(long)]
+    pub paper_rearm_after_m: Option<f64>,
     /// `resistance`: price of one extra metre in units of the mission's mean expected error.
     #[arg(long)]
     pub resistance_beta: Option<f64>,
+    /// `resistance`: a detour must save more than this fraction of the keep-the-plan error.
+    #[arg(long)]
+    pub resistance_min_saving: Option<f64>,
+    /// `resistance`: stop detouring once detours added this fraction of the plan length.
+    #[arg(long)]
+    pub resistance_length_budget: Option<f64>,
     /// `resistance`: prediction horizon, metres.
     #[arg(long)]
     pub resistance_horizon_m: Option<f64>,
     /// Largest OSM-to-true-road offset of the simulated world, metres.
     #[arg(long)]
     pub osm_offset_m: Option<f64>,
+    /// Factor on the simulated odometry noise standard deviations (and the heading bias):
+    /// 1 = the simulator's defaults (docs/sim.md); 2 = a drift twice as large.
+    #[arg(long, default_value_t = 1.0)]
+    pub odometry_noise: f64,
+    /// Detection probability of the loop-closure model at distance 0 (default 0.8).
+    #[arg(long)]
+    pub loop_detection_probability: Option<f64>,
     /// Do not write the HTML report and figures (tables only).
     #[arg(long)]
     pub no_report: bool,
@@ -159,6 +180,7 @@ fn load_map(
         consolidate,
         densify: None,
         all_components: false,
+        prune_dead_ends: false,
     };
     let graph = input.load()?;
     if graph.edges.is_empty() {
@@ -183,6 +205,13 @@ fn build_strategy(name: &str, args: &Args) -> anyhow::Result<Box<dyn Strategy>> 
             if let Some(d) = args.paper_threshold_dopt {
                 p.threshold = Threshold::Dopt(d);
             }
+            if let Some(r) = args.paper_rearm_ratio {
+                p.rearm_ratio = r;
+            }
+            if let Some(m) = args.paper_rearm_after_m {
+                p.rearm_after_m = m;
+            }
+            p.validate().map_err(|e| super::BadInput(e.to_string()))?;
             Box::new(PaperAlc::new(p))
         }
         "resistance" => {
@@ -193,10 +222,35 @@ fn build_strategy(name: &str, args: &Args) -> anyhow::Result<Box<dyn Strategy>> 
             if let Some(h) = args.resistance_horizon_m {
                 p.horizon_m = h;
             }
+            if let Some(m) = args.resistance_min_saving {
+                p.min_saving = m;
+            }
+            if let Some(b) = args.resistance_length_budget {
+                p.length_budget = b;
+            }
             Box::new(ResistanceAlc::new(p))
         }
         other => planner::make_strategy(other).map_err(|e| super::BadInput(e.to_string()))?,
     })
+}
+
+/// The mission configuration of this run: the simulator's defaults, with the odometry noise
+/// scaled by `--odometry-noise` and the detection probability of `--loop-detection-probability`.
+fn mission_config(args: &Args) -> anyhow::Result<MissionConfig> {
+    let mut c = MissionConfig::default();
+    let f = args.odometry_noise;
+    if !(f.is_finite() && f > 0.0) {
+        bail!(super::BadInput(format!(
+            "--odometry-noise must be a positive factor, got {f}"
+        )));
+    }
+    c.odometry.sigma_per_sqrt_m = c.odometry.sigma_per_sqrt_m.map(|s| s * f);
+    c.odometry.heading_bias_rad_per_m *= f;
+    if let Some(p) = args.loop_detection_probability {
+        c.loops.detection_probability = p;
+    }
+    c.validate().map_err(|e| super::BadInput(e.to_string()))?;
+    Ok(c)
 }
 
 /// Mean and 95 % confidence half-width (Student t) of a sample.
@@ -314,6 +368,21 @@ pub struct Pooled {
     pub length_change_pct: Ci,
 }
 
+/// A paired comparison of two ALC strategies: per map × seed, the difference of their mean
+/// online APE relative to `none` (percentage points of reduction), so that the seed-to-seed
+/// variation both share cancels.
+#[derive(Debug, Clone, Serialize)]
+pub struct Paired {
+    /// The strategy compared.
+    pub strategy: String,
+    /// The strategy it is compared against.
+    pub against: String,
+    /// APE reduction of `strategy` minus that of `against`, percentage points.
+    pub ape_reduction_diff_pct: Ci,
+    /// Length change of `strategy` minus that of `against`, percentage points.
+    pub length_change_diff_pct: Ci,
+}
+
 /// What `--json` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -321,6 +390,8 @@ pub struct Summary {
     pub rows: Vec<Row>,
     /// Pooled figures per strategy.
     pub pooled: Vec<Pooled>,
+    /// Paired comparisons of two ALC strategies over every map × seed.
+    pub paired: Vec<Paired>,
     /// Missions run.
     pub missions: usize,
     /// Wall time, seconds.
@@ -359,7 +430,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     if let Some(o) = args.osm_offset_m {
         world_params.osm_offset_max_m = o;
     }
-    let config = MissionConfig::default();
+    let config = mission_config(&args)?;
     let ns = strategies.len();
     let nseeds = args.seeds;
     let tasks: Vec<(usize, u64, usize)> = (0..maps.len())
@@ -480,11 +551,40 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
 
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let md = table_markdown(&rows, &pooled, &args, results.len());
+    // Paired comparisons: every later ALC strategy against the first one (e.g. ours − paper).
+    let mut paired = Vec::new();
+    for k in 2..strategies.len() {
+        let (mut dr, mut dl) = (Vec::new(), Vec::new());
+        for m in 0..maps.len() {
+            for &s in &seeds {
+                let (b, p, w) = (get(m, s, 0), get(m, s, 1), get(m, s, k));
+                let red = |r: &MissionResult| {
+                    100.0 * (b.metrics.online_ape.mean - r.metrics.online_ape.mean)
+                        / b.metrics.online_ape.mean
+                };
+                let len = |r: &MissionResult| {
+                    100.0 * (r.metrics.length_m - b.metrics.length_m) / b.metrics.length_m
+                };
+                let (x, y) = (red(w) - red(p), len(w) - len(p));
+                if x.is_finite() && y.is_finite() {
+                    dr.push(x);
+                    dl.push(y);
+                }
+            }
+        }
+        paired.push(Paired {
+            strategy: strategies[k].clone(),
+            against: strategies[1].clone(),
+            ape_reduction_diff_pct: Ci::of(&dr),
+            length_change_diff_pct: Ci::of(&dl),
+        });
+    }
+    let md = table_markdown(&rows, &pooled, &paired, &args, &config, results.len());
     write(&args.out.join("table2.md"), md.as_bytes())?;
     let summary = Summary {
         rows,
         pooled,
+        paired,
         missions: results.len(),
         elapsed_s: t0.elapsed().as_secs_f64(),
         out: args.out.clone(),
@@ -517,14 +617,23 @@ fn write(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 }
 
 /// Table 2 (and the pooled summary) as Markdown.
-fn table_markdown(rows: &[Row], pooled: &[Pooled], args: &Args, missions: usize) -> String {
+fn table_markdown(
+    rows: &[Row],
+    pooled: &[Pooled],
+    paired: &[Paired],
+    args: &Args,
+    config: &MissionConfig,
+    missions: usize,
+) -> String {
     let mut s = String::new();
+    let o = &config.odometry;
     let _ = writeln!(
         s,
         "Means over {} seeds ± 95 % confidence half-widths (Student t). Uncertainty = D-opt of the \
          current pose's covariance (x, y, yaw); APE = mean online position error (m); reduction and \
-         length change are paired per seed against `none`. {missions} missions.\n",
-        args.seeds
+         length change are paired per seed against `none`. {missions} missions. Odometry σ \
+         {:?} per √m (x, y, yaw), heading bias {:e} rad/m; loop detection probability {}.\n",
+        args.seeds, o.sigma_per_sqrt_m, o.heading_bias_rad_per_m, config.loops.detection_probability
     );
     let _ = writeln!(
         s,
@@ -566,6 +675,27 @@ fn table_markdown(rows: &[Row], pooled: &[Pooled], args: &Args, missions: usize)
             p.ape_reduction_pct.fmt(1),
             p.length_change_pct.fmt(1)
         );
+    }
+    if !paired.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nPaired per map × seed (difference of the two strategies' figures, percentage points):\n"
+        );
+        let _ = writeln!(
+            s,
+            "| comparison | APE reduction diff (pp) | length change diff (pp) |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|");
+        for p in paired {
+            let _ = writeln!(
+                s,
+                "| {} − {} | **{}** | {} |",
+                p.strategy,
+                p.against,
+                p.ape_reduction_diff_pct.fmt(1),
+                p.length_change_diff_pct.fmt(1)
+            );
+        }
     }
     s
 }

@@ -22,11 +22,42 @@
 //!   close a loop by itself soon). It re-plans only when the predicted error saved outweighs
 //!   the extra distance. See `docs/planner.md`.
 
+/// `Default` (from the parameters' defaults) and the [`crate::Strategy`] impl shared by the
+/// re-planners: the name, the records, and a `decide` that keeps the plan on an inconsistent
+/// state (logged) and otherwise calls the strategy's own `decide_checked`.
+macro_rules! alc_strategy {
+    ($ty:ty, $params:ty, $name:literal) => {
+        impl Default for $ty {
+            fn default() -> Self {
+                Self::new(<$params>::default())
+            }
+        }
+
+        impl Strategy for $ty {
+            fn name(&self) -> &str {
+                $name
+            }
+
+            fn replans(&self) -> &[ReplanRecord] {
+                &self.records
+            }
+
+            fn decide(&mut self, state: &MissionState<'_>) -> Decision {
+                if let Err(e) = super::check_state(state) {
+                    tracing::warn!("{}: {e}; keeping the plan", $name);
+                    return Decision::Continue;
+                }
+                self.decide_checked(state)
+            }
+        }
+    };
+}
+
 pub mod paper;
 pub mod predict;
 pub mod resistance;
 
-use crate::strategy::MissionState;
+use crate::strategy::{MissionState, ReplanRecord};
 use crate::{Error, Result};
 use arcroute::dijkstra::{ExplorationCost, ShortestPathTree};
 use arcroute::{MultiGraph, NodeIx, Route};
@@ -146,6 +177,56 @@ pub(crate) fn visited_before(state: &MissionState<'_>) -> Vec<bool> {
 /// Every edge is explored (nothing left to map).
 pub(crate) fn all_explored(explored: &[bool]) -> bool {
     explored.iter().all(|&e| e)
+}
+
+/// The route is complete: nothing left to drive and nothing left to map. No strategy
+/// re-plans then.
+pub(crate) fn route_complete(state: &MissionState<'_>) -> bool {
+    state.remaining.steps.is_empty() && all_explored(state.explored)
+}
+
+/// The loop target of the last re-plan, waiting to be reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PendingTarget {
+    /// The revisit place.
+    pub(crate) node: NodeIx,
+    /// Index into `traversed.nodes` of the arrival at which the re-plan was made: only
+    /// arrivals after it count.
+    from: usize,
+}
+
+impl PendingTarget {
+    /// The target `node` of a re-plan made in `state`.
+    pub(crate) fn new(state: &MissionState<'_>, node: NodeIx) -> Self {
+        Self {
+            node,
+            from: state.traversed.nodes.len().saturating_sub(1),
+        }
+    }
+
+    /// Whether the robot has arrived at the target since the re-plan.
+    pub(crate) fn reached(&self, state: &MissionState<'_>) -> bool {
+        state
+            .traversed
+            .nodes
+            .get(self.from + 1..)
+            .unwrap_or(&[])
+            .contains(&self.node)
+    }
+}
+
+/// A re-planning record of `state` with nothing chosen yet (filled in by the strategy).
+pub(crate) fn empty_record(state: &MissionState<'_>) -> ReplanRecord {
+    ReplanRecord {
+        keyframe: state.keyframes.saturating_sub(1),
+        travelled_m: state.travelled_m,
+        uncertainty_dopt: state.uncertainty_dopt,
+        candidates: 0,
+        chosen: None,
+        score: 0.0,
+        extra_m: 0.0,
+        elapsed_s: 0.0,
+    }
 }
 
 /// `explored` plus every edge of `route`.

@@ -34,9 +34,30 @@
 //!   [`PaperParams::max_detour_m`] are dropped; after an evaluation without a usable candidate
 //!   the next one waits [`PaperParams::retry_after_m`] metres; nothing is done once the route is
 //!   complete.
+//! * **Trigger hysteresis** (the paper's intent made explicit). The paper re-plans when the
+//!   uncertainty is high, drives to the loop target, and relies on the loop closure there to
+//!   reset the uncertainty. Read literally ("above the threshold and the previous target was
+//!   reached") it thrashes whenever the closure does *not* bring the uncertainty under the
+//!   threshold — the old keyframe at the target was itself uncertain, the closure was missed,
+//!   or hard terrain keeps the noise high: it fires again at the very keyframe the target is
+//!   reached, detours again, and so on (session 1: 205 re-plans and +146 % length on a 17-node
+//!   map). So after a re-plan the trigger is *disarmed* and re-arms only when the loop target
+//!   has been reached **and** either
+//!   - the uncertainty has fallen below [`PaperParams::rearm_ratio`] × threshold at some
+//!     keyframe since the re-plan (a loop closure did reset it: the normal case), or
+//!   - the robot has driven [`PaperParams::rearm_after_m`] metres since reaching the target
+//!     (the revisit did not help enough; try again, but not at once).
+//!
+//!   Either way no more than one re-plan per `rearm_after_m` metres happens while the closures
+//!   fail, and after a successful reset the strategy behaves exactly as the paper describes.
+//!   A target whose revisit failed to reset the uncertainty is not a candidate again
+//!   ([`PaperParams::avoid_failed_targets`]): on a map whose steady uncertainty stays above
+//!   the threshold (hard terrain everywhere) the paper's score otherwise picks the same
+//!   detour loop again and again (+754 m every ~770 m on the Vaduz crop, until the travel
+//!   guard stops the mission).
 
 use super::predict::{self, OdometryNoise};
-use super::{Candidate, GraphCache};
+use super::{Candidate, GraphCache, PendingTarget};
 use crate::strategy::{Decision, MissionState, ReplanRecord, Strategy};
 use crate::{Error, Result};
 use arcroute::{MultiGraph, NodeIx, Route};
@@ -92,9 +113,30 @@ pub struct PaperParams {
     pub max_detour_m: f64,
     /// After an evaluation that found no usable candidate, wait this far before the next.
     pub retry_after_m: f64,
+    /// Hysteresis: after a re-plan the trigger re-arms (once the loop target was reached) as
+    /// soon as the uncertainty has been below `rearm_ratio × threshold` (module docs). In
+    /// `[0, 1]`; 1 = no hysteresis on the level, 0 = only `rearm_after_m` re-arms.
+    pub rearm_ratio: f64,
+    /// Hysteresis: ... or once the robot has driven this far past the reached loop target,
+    /// metres (module docs). 0 = re-arm at the target (the literal reading, which thrashes).
+    pub rearm_after_m: f64,
+    /// A loop target whose revisit did not bring the uncertainty below the re-arm level is
+    /// not a candidate again (without this, a map whose steady uncertainty stays above the
+    /// threshold makes the paper pick the same detour loop every `rearm_after_m`).
+    pub avoid_failed_targets: bool,
 }
 
 impl Default for PaperParams {
+    /// The defaults. `rearm_ratio = 0.5`: a closure that "resets" the uncertainty brings it
+    /// well below the trigger (D-opt grows about as distance^(5/3) under dead reckoning, so
+    /// half the threshold is what about 65 % of the trigger distance accumulates); one that
+    /// only nudges it under the threshold does not re-arm the trigger at once.
+    /// `rearm_after_m = 400`: at most one retry per 400 m (a little over half the default
+    /// threshold's 700 m of dead reckoning) while revisits fail to reset the uncertainty, i.e.
+    /// a handful on the paper's 1–2 km routes instead of one per keyframe. On the 5 real-map
+    /// crops of docs/results/table2.md × 5 seeds, 100, 200 and 400 m gave the same APE
+    /// reduction within noise (6.3 ± 10.0, 1.8 ± 9.3, 0.8 ± 11.1 %) and 400 m the least
+    /// extra length (+42, +42, +27 %).
     fn default() -> Self {
         Self {
             threshold: Threshold::DeadReckoningM(700.0),
@@ -102,8 +144,64 @@ impl Default for PaperParams {
             omega: OmegaParams::default(),
             max_detour_m: 500.0,
             retry_after_m: 20.0,
+            rearm_ratio: 0.5,
+            rearm_after_m: 400.0,
+            avoid_failed_targets: true,
         }
     }
+}
+
+impl PaperParams {
+    /// Check the parameters, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &str, v: f64| {
+            Err(Error::Invalid(format!(
+                "paper: {what} = {v} is out of range"
+            )))
+        };
+        if !(self.exploration_factor.is_finite() && self.exploration_factor >= 1.0) {
+            return bad("exploration_factor (need >= 1)", self.exploration_factor);
+        }
+        if self.max_detour_m.is_nan() || self.max_detour_m < 0.0 {
+            return bad("max_detour_m (need >= 0)", self.max_detour_m);
+        }
+        if !(self.retry_after_m.is_finite() && self.retry_after_m >= 0.0) {
+            return bad("retry_after_m (need >= 0)", self.retry_after_m);
+        }
+        if !(0.0..=1.0).contains(&self.rearm_ratio) {
+            return bad("rearm_ratio (need 0..=1)", self.rearm_ratio);
+        }
+        if self.rearm_after_m.is_nan() || self.rearm_after_m < 0.0 {
+            return bad("rearm_after_m (need >= 0)", self.rearm_after_m);
+        }
+        let (Threshold::Dopt(v) | Threshold::DeadReckoningM(v)) = self.threshold;
+        if v.is_nan() || v < 0.0 {
+            return bad("threshold (need >= 0)", v);
+        }
+        self.omega
+            .validate()
+            .map_err(|e| Error::Invalid(format!("paper: {e}")))
+    }
+}
+
+/// Where the `paper` trigger stands (module docs, "trigger hysteresis").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TriggerPhase {
+    /// Re-plans when the uncertainty exceeds the threshold.
+    Armed,
+    /// A re-plan was made; driving to its loop target.
+    Pending {
+        /// The loop target.
+        target: NodeIx,
+        /// Whether the uncertainty has been below the re-arm level since the re-plan.
+        reset_seen: bool,
+    },
+    /// The loop target was reached without the uncertainty falling below the re-arm level;
+    /// re-arms at `until_m` travelled or when it does fall.
+    Cooling {
+        /// Travelled distance at which the trigger re-arms, metres.
+        until_m: f64,
+    },
 }
 
 /// A scored candidate of the `paper` strategy.
@@ -121,7 +219,9 @@ pub struct ScoredCandidate {
 pub struct PaperAlc {
     params: PaperParams,
     cache: Option<GraphCache>,
-    target: Option<(NodeIx, usize)>,
+    phase: TriggerPhase,
+    pending: Option<PendingTarget>,
+    failed: Vec<NodeIx>,
     retry_at_m: f64,
     records: Vec<ReplanRecord>,
 }
@@ -132,7 +232,9 @@ impl PaperAlc {
         Self {
             params,
             cache: None,
-            target: None,
+            phase: TriggerPhase::Armed,
+            pending: None,
+            failed: Vec::new(),
             retry_at_m: f64::NEG_INFINITY,
             records: Vec::new(),
         }
@@ -143,72 +245,83 @@ impl PaperAlc {
         &self.params
     }
 
+    /// Loop targets whose revisit did not reset the uncertainty (no longer candidates when
+    /// [`PaperParams::avoid_failed_targets`] is set).
+    pub fn failed_targets(&self) -> &[NodeIx] {
+        &self.failed
+    }
+
+    /// Where the trigger stands now.
+    pub fn phase(&self) -> TriggerPhase {
+        self.phase
+    }
+
+    /// Advance the trigger's hysteresis with this keyframe; `true` when it is armed.
+    fn update_phase(&mut self, state: &MissionState<'_>, threshold: f64) -> bool {
+        let low = state.uncertainty_dopt < self.params.rearm_ratio * threshold; // false for NaN
+        self.phase = match self.phase {
+            TriggerPhase::Armed => TriggerPhase::Armed,
+            TriggerPhase::Pending { target, reset_seen } => {
+                let reset_seen = reset_seen || low;
+                if !self.pending.is_some_and(|p| p.reached(state)) {
+                    TriggerPhase::Pending { target, reset_seen }
+                } else if reset_seen || self.params.rearm_after_m <= 0.0 {
+                    TriggerPhase::Armed
+                } else {
+                    if self.params.avoid_failed_targets && !self.failed.contains(&target) {
+                        self.failed.push(target);
+                    }
+                    TriggerPhase::Cooling {
+                        until_m: state.travelled_m + self.params.rearm_after_m,
+                    }
+                }
+            }
+            TriggerPhase::Cooling { until_m } => {
+                if low || state.travelled_m >= until_m {
+                    TriggerPhase::Armed
+                } else {
+                    TriggerPhase::Cooling { until_m }
+                }
+            }
+        };
+        if self.phase == TriggerPhase::Armed {
+            self.pending = None;
+        }
+        self.phase == TriggerPhase::Armed
+    }
+
     /// Algorithm 2's inner loop: every candidate (visited node) with its R2, R3 and Eq. 7
     /// score, best first (ties: smaller node index first). Candidates whose R3 fails (e.g. an
     /// unreachable end) are left out.
     pub fn evaluate(&mut self, state: &MissionState<'_>) -> Result<Vec<ScoredCandidate>> {
         super::check_state(state)?;
         let multi = GraphCache::get(&mut self.cache, state.graph)?;
-        evaluate_candidates(&self.params, multi, state)
+        evaluate_candidates(&self.params, multi, state, &self.failed)
     }
 }
 
-impl Default for PaperAlc {
-    fn default() -> Self {
-        Self::new(PaperParams::default())
-    }
-}
+alc_strategy!(PaperAlc, PaperParams, "paper");
 
-impl Strategy for PaperAlc {
-    fn name(&self) -> &str {
-        "paper"
-    }
-
-    fn replans(&self) -> &[ReplanRecord] {
-        &self.records
-    }
-
-    fn decide(&mut self, state: &MissionState<'_>) -> Decision {
-        if let Err(e) = super::check_state(state) {
-            tracing::warn!("paper: {e}; keeping the plan");
+impl PaperAlc {
+    /// [`Strategy::decide`] on a state that passed the consistency checks.
+    fn decide_checked(&mut self, state: &MissionState<'_>) -> Decision {
+        if super::route_complete(state) {
             return Decision::Continue;
         }
-        if state.remaining.steps.is_empty() && super::all_explored(state.explored) {
-            return Decision::Continue; // route complete
-        }
-        // Algorithm 2, condition 2: the previous loop target must have been reached.
-        if let Some((t, from)) = self.target {
-            if state
-                .traversed
-                .nodes
-                .get(from + 1..)
-                .unwrap_or(&[])
-                .contains(&t)
-            {
-                self.target = None;
-            } else {
-                return Decision::Continue;
-            }
+        let threshold = self.params.threshold.dopt(state.odometry_var_per_m);
+        // Algorithm 2, condition 2 (the previous loop target was reached), with hysteresis.
+        if !self.update_phase(state, threshold) {
+            return Decision::Continue;
         }
         // Condition 1: uncertainty above the threshold.
-        let threshold = self.params.threshold.dopt(state.odometry_var_per_m);
         let above = state.uncertainty_dopt > threshold; // false for NaN
         if !above || state.travelled_m < self.retry_at_m {
             return Decision::Continue;
         }
         let t0 = Instant::now();
         let scored = self.evaluate(state);
-        let elapsed_s = t0.elapsed().as_secs_f64();
-        let mut record = ReplanRecord {
-            keyframe: state.keyframes.saturating_sub(1),
-            travelled_m: state.travelled_m,
-            uncertainty_dopt: state.uncertainty_dopt,
-            candidates: 0,
-            chosen: None,
-            score: 0.0,
-            extra_m: 0.0,
-            elapsed_s,
-        };
+        let mut record = super::empty_record(state);
+        record.elapsed_s = t0.elapsed().as_secs_f64();
         let decision = match scored {
             Ok(list) => {
                 record.candidates = list.len();
@@ -221,7 +334,11 @@ impl Strategy for PaperAlc {
                         record.chosen = Some(target);
                         record.score = best.score;
                         record.extra_m = best.candidate.length_m() - state.remaining.length_m;
-                        self.target = Some((target, state.traversed.nodes.len() - 1));
+                        self.pending = Some(PendingTarget::new(state, target));
+                        self.phase = TriggerPhase::Pending {
+                            target,
+                            reset_seen: false,
+                        };
                         Decision::Replace {
                             route,
                             loop_target: Some(target),
@@ -248,7 +365,9 @@ pub fn evaluate_candidates(
     params: &PaperParams,
     multi: &MultiGraph,
     state: &MissionState<'_>,
+    exclude: &[NodeIx],
 ) -> Result<Vec<ScoredCandidate>> {
+    params.validate()?;
     let visited = super::visited_before(state);
     let tree = super::r2_tree(
         multi,
@@ -259,7 +378,7 @@ pub fn evaluate_candidates(
     let r1 = state.traversed;
     let ctx = PaperContext::new(state.graph, r1, &params.omega)?;
     let candidates: Vec<(NodeIx, Route)> = (0..visited.len())
-        .filter(|&c| visited[c] && c != state.next_node)
+        .filter(|&c| visited[c] && c != state.next_node && !exclude.contains(&c))
         .filter_map(|c| {
             let r2 = tree.path_to(c)?;
             (r2.length_m <= params.max_detour_m).then_some((c, r2))
@@ -299,9 +418,6 @@ struct PaperContext<'a> {
 
 impl<'a> PaperContext<'a> {
     fn new(graph: &RoadGraph, r1: &'a Route, omega: &OmegaParams) -> Result<Self> {
-        omega
-            .validate()
-            .map_err(|e| Error::Invalid(format!("paper: {e}")))?;
         let mut tracker = CountsTracker::new(graph.edges.len());
         tracker.reset(r1.nodes.first().copied());
         for (i, s) in r1.steps.iter().enumerate() {

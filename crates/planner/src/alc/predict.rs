@@ -178,6 +178,48 @@ pub fn option_cost(
     }
 }
 
+/// Probability that driving through a mapped place is recognised at least once, under the
+/// simulator's detection model: every keyframe within `radius_m` of the old track is tried
+/// with probability `p0 · (1 − (d / radius_m)²)`. The passage is taken as a crossing (the
+/// worst case: the distance `d` to the old keyframe is the distance along the new track to
+/// the crossing point), with keyframes every `spacing_m` metres. Out-of-range inputs give 0.
+pub fn passage_detection_probability(radius_m: f64, p0: f64, spacing_m: f64) -> f64 {
+    if !(radius_m.is_finite() && radius_m > 0.0 && p0.is_finite() && p0 > 0.0) {
+        return 0.0;
+    }
+    let p0 = p0.min(1.0);
+    let spacing = if spacing_m.is_finite() && spacing_m > 0.0 {
+        spacing_m.max(radius_m / 1000.0)
+    } else {
+        1.0
+    };
+    let mut miss = 1.0f64;
+    let mut t = -radius_m + 0.5 * spacing;
+    while t < radius_m {
+        let r = t / radius_m;
+        miss *= 1.0 - p0 * (1.0 - r * r);
+        t += spacing;
+    }
+    (1.0 - miss).clamp(0.0, 1.0)
+}
+
+/// The expected second moment of the pose error after a closure that happens with
+/// probability `p_detect` (prior `prior`, posterior `posterior`): `p·posterior + (1 − p)·prior`.
+/// Exact for the mixture's second moment (both branches are zero-mean), so the expected
+/// squared error and its propagation stay linear.
+pub fn expected_after_closure(
+    prior: &Matrix3<f64>,
+    posterior: &Matrix3<f64>,
+    p_detect: f64,
+) -> Matrix3<f64> {
+    let p = if p_detect.is_finite() {
+        p_detect.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    posterior * p + prior * (1.0 - p)
+}
+
 /// Matrix3 from a row-major array.
 pub fn mat3(a: &[[f64; 3]; 3]) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| a[i][j])
@@ -273,6 +315,30 @@ mod tests {
         let beyond = option_cost(&now, Some((400.0, post)), 300.0, &n);
         assert!(early < late && late < none);
         assert_eq!(beyond, none);
+    }
+
+    #[test]
+    fn passage_probability_of_the_default_model() {
+        // 0.8 at the crossing, 20 tries within 10 m: a passage is all but certain.
+        let p = passage_detection_probability(10.0, 0.8, 1.0);
+        assert!(p > 0.999 && p <= 1.0, "{p}");
+        // A weak detector: fewer than one in two passages.
+        let weak = passage_detection_probability(10.0, 0.03, 1.0);
+        assert!(weak > 0.2 && weak < 0.5, "{weak}");
+        assert_eq!(passage_detection_probability(0.0, 0.8, 1.0), 0.0);
+        assert_eq!(passage_detection_probability(10.0, f64::NAN, 1.0), 0.0);
+        assert!(passage_detection_probability(10.0, 0.8, 0.0) > 0.999);
+    }
+
+    #[test]
+    fn expected_closure_interpolates() {
+        let prior = Matrix3::identity() * 4.0;
+        let post = Matrix3::identity() * 0.5;
+        assert_eq!(expected_after_closure(&prior, &post, 1.0), post);
+        assert_eq!(expected_after_closure(&prior, &post, 0.0), prior);
+        let half = expected_after_closure(&prior, &post, 0.5);
+        assert!((half[(0, 0)] - 2.25).abs() < 1e-12);
+        assert_eq!(expected_after_closure(&prior, &post, f64::NAN), prior);
     }
 
     #[test]

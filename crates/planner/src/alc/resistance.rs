@@ -10,30 +10,41 @@
 //! At a keyframe (at most every [`ResistanceParams::check_every_m`]) we
 //!
 //! 1. compare options over a horizon of [`ResistanceParams::horizon_m`] metres: *keep the
-//!    plan* (its first revisit of an old place, if any, closes a loop there) and, for every
-//!    visited place `c` that the exploration-preferring path from `next_node` reaches before any
-//!    other visited place, *detour to `c`*;
-//! 2. predict each option's first loop closure with [`super::predict`]: the joint marginal of
-//!    the current pose and the keyframe at the place ([`crate::SlamView::joint_marginal`]),
-//!    rotated to the map frame, the covariance grown along the way (odometry noise per metre,
-//!    yaw swinging the displacement) and fused with the closure (a Kalman update whose
-//!    innovation is the effective resistance between the two poses plus the closure noise);
-//! 3. integrate the expected (RMS) position error over the horizon for each option;
-//! 4. for the few most promising detours, build R3 (Rural Postman over what is still
-//!    unexplored, as the paper) and charge the extra length at `beta × ē` metres of error per
-//!    metre, with `ē` the mean expected error seen so far in the mission. (`beta = 1` would trade one
-//!    percent of mean error for one percent of trajectory length; the default 3 asks for three.)
+//!    plan* and, for every visited place `c` that the exploration-preferring path from
+//!    `next_node` reaches before any other visited place, *detour to `c`* (R2, then R3 as the
+//!    paper);
+//! 2. walk each option's route node by node, growing the predicted covariance along every road
+//!    (odometry noise per metre, yaw swinging the displacement), and at **every** arrival at a
+//!    place mapped before predict the loop closure there ([`super::predict`]): the joint
+//!    marginal of the current pose and the keyframe at the place
+//!    ([`crate::SlamView::joint_marginal`]), rotated to the map frame, fused by a Kalman update
+//!    whose innovation is the effective resistance between the two poses plus the closure
+//!    noise. The closure is **expected**, not certain: with `p` the probability that the
+//!    simulator's (or the front end's) detector recognises the passage
+//!    ([`predict::passage_detection_probability`]), the second moment becomes
+//!    `p·posterior + (1 − p)·prior`. Later closures are taken "as if first" from now and only
+//!    lower the covariance (a conservative reading: closures compound);
+//! 3. integrate the expected (RMS) position error over the horizon for each option — the
+//!    drift on the way to the detour's place is in this integral;
+//! 4. for the few most promising detours (scored on R2 alone), build R3 (Rural Postman over
+//!    what is still unexplored, as the paper) and walk R2 + R3; charge the extra length at `beta × ē` metres
+//!    of error per metre, with `ē` the mean expected error seen so far in the mission
+//!    (`beta = 1` would trade one percent of mean error for one percent of trajectory length;
+//!    the default asks for more), refuse detours longer than
+//!    [`ResistanceParams::max_extra_m`] and stop detouring once the mission has added
+//!    [`ResistanceParams::length_budget`] of its initial plan.
 //!
-//! The detour with the largest net saving replaces the plan, if the saving is positive. So the
-//! trigger is the predicted benefit, not a threshold: no re-plan while uncertainty is small,
-//! none when the plan itself revisits a place soon, and none when every visited place is too
-//! far for the closure to pay off.
+//! The detour with the largest net saving replaces the plan if that saving is clearly
+//! positive: more than [`ResistanceParams::min_saving`] of the keep-the-plan error integral.
+//! So the trigger is the predicted benefit, not a threshold: no re-plan while uncertainty is
+//! small, none when the plan itself revisits well-anchored places soon, and none when every
+//! visited place is too far for the closure to pay off.
 
 use super::predict::{self, OdometryNoise};
-use super::{Candidate, GraphCache};
+use super::{Candidate, GraphCache, PendingTarget};
 
 use crate::strategy::{Decision, MissionState, ReplanRecord, Strategy};
-use arcroute::NodeIx;
+use arcroute::{NodeIx, Route};
 use nalgebra::{Matrix3, Vector2};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -53,6 +64,13 @@ pub struct ResistanceParams {
     pub exploration_factor: f64,
     /// Ignore revisit places whose R2 is longer than this, metres.
     pub max_detour_m: f64,
+    /// Refuse a detour that makes the rest of the mission longer than this, metres.
+    pub max_extra_m: f64,
+    /// Stop detouring once the detours have added this fraction of the initial plan length.
+    pub length_budget: f64,
+    /// A detour must save more than this fraction of the keep-the-plan error integral (net of
+    /// its length charge): re-plan only when the predicted saving is clearly positive.
+    pub min_saving: f64,
     /// Do not evaluate while the expected position error is below this, metres.
     pub min_error_m: f64,
 }
@@ -61,11 +79,14 @@ impl Default for ResistanceParams {
     fn default() -> Self {
         Self {
             horizon_m: 300.0,
-            beta: 3.0,
+            beta: 1.5,
             check_every_m: 10.0,
             top_k: 6,
             exploration_factor: 3.0,
             max_detour_m: 400.0,
+            max_extra_m: 400.0,
+            length_budget: 0.25,
+            min_saving: 0.05,
             min_error_m: 0.05,
         }
     }
@@ -76,10 +97,12 @@ impl Default for ResistanceParams {
 pub struct ResistanceAlc {
     params: ResistanceParams,
     cache: Option<GraphCache>,
-    target: Option<(NodeIx, usize)>,
+    pending: Option<PendingTarget>,
     last_eval_m: f64,
     err_sum: f64,
     err_n: usize,
+    initial_plan_m: Option<f64>,
+    added_m: f64,
     records: Vec<ReplanRecord>,
 }
 
@@ -89,10 +112,12 @@ impl ResistanceAlc {
         Self {
             params,
             cache: None,
-            target: None,
+            pending: None,
             last_eval_m: f64::NEG_INFINITY,
             err_sum: 0.0,
             err_n: 0,
+            initial_plan_m: None,
+            added_m: 0.0,
             records: Vec::new(),
         }
     }
@@ -109,15 +134,23 @@ impl ResistanceAlc {
         let cov_body = predict::mat3(&state.covariance);
         let e_now = (cov_body[(0, 0)] + cov_body[(1, 1)]).max(0.0).sqrt();
         let e_ref = (self.err_sum / self.err_n.max(1) as f64).max(e_now * 0.25);
-        let visited = super::visited_before(state);
+        let plan_m = *self
+            .initial_plan_m
+            .get_or_insert(state.traversed.length_m + state.remaining.length_m);
+        let budget_m = (self.params.length_budget * plan_m - self.added_m)
+            .min(self.params.max_extra_m)
+            .max(0.0);
         let (decision, mut record) = match (
             super::check_state(state),
             GraphCache::get(&mut self.cache, state.graph),
         ) {
-            (Ok(()), Ok(multi)) => evaluate(&self.params, multi, state, &visited, &cov_body, e_ref),
+            (Ok(()), Ok(multi)) => {
+                let ctx = Ctx::new(&self.params, state, &cov_body);
+                evaluate(&ctx, multi, e_ref, budget_m)
+            }
             (Err(e), _) | (_, Err(e)) => {
                 tracing::warn!("resistance: {e}; keeping the plan");
-                (Decision::Continue, empty_record(state))
+                (Decision::Continue, super::empty_record(state))
             }
         };
         record.elapsed_s = t0.elapsed().as_secs_f64();
@@ -126,72 +159,34 @@ impl ResistanceAlc {
             ..
         } = &decision
         {
-            self.target = Some((*t, state.traversed.nodes.len() - 1));
+            self.pending = Some(PendingTarget::new(state, *t));
+            self.added_m += record.extra_m.max(0.0);
         }
         (decision, record)
     }
 }
 
-fn empty_record(state: &MissionState<'_>) -> ReplanRecord {
-    ReplanRecord {
-        keyframe: state.keyframes.saturating_sub(1),
-        travelled_m: state.travelled_m,
-        uncertainty_dopt: state.uncertainty_dopt,
-        candidates: 0,
-        chosen: None,
-        score: 0.0,
-        extra_m: 0.0,
-        elapsed_s: 0.0,
-    }
-}
+alc_strategy!(ResistanceAlc, ResistanceParams, "resistance");
 
-impl Default for ResistanceAlc {
-    fn default() -> Self {
-        Self::new(ResistanceParams::default())
-    }
-}
-
-/// One option's predicted first closure: where (distance from now) and the posterior.
-struct Closure {
-    at_m: f64,
-    posterior: Matrix3<f64>,
-}
-
-impl Strategy for ResistanceAlc {
-    fn name(&self) -> &str {
-        "resistance"
-    }
-
-    fn replans(&self) -> &[ReplanRecord] {
-        &self.records
-    }
-
-    fn decide(&mut self, state: &MissionState<'_>) -> Decision {
-        if let Err(e) = super::check_state(state) {
-            tracing::warn!("resistance: {e}; keeping the plan");
-            return Decision::Continue;
-        }
+impl ResistanceAlc {
+    /// [`Strategy::decide`] on a state that passed the consistency checks.
+    fn decide_checked(&mut self, state: &MissionState<'_>) -> Decision {
         let cov_body = predict::mat3(&state.covariance);
         let e_now = (cov_body[(0, 0)] + cov_body[(1, 1)]).max(0.0).sqrt();
         if e_now.is_finite() {
             self.err_sum += e_now;
             self.err_n += 1;
         }
-        if state.remaining.steps.is_empty() && super::all_explored(state.explored) {
+        self.initial_plan_m
+            .get_or_insert(state.traversed.length_m + state.remaining.length_m);
+        if super::route_complete(state) {
             return Decision::Continue;
         }
-        if let Some((t, from)) = self.target {
-            if state
-                .traversed
-                .nodes
-                .get(from + 1..)
-                .unwrap_or(&[])
-                .contains(&t)
-            {
-                self.target = None;
-            } else {
+        if let Some(p) = self.pending {
+            if !p.reached(state) {
                 return Decision::Continue;
             }
+            self.pending = None;
         }
         if state.travelled_m - self.last_eval_m < self.params.check_every_m
             || !e_now.is_finite()
@@ -199,8 +194,7 @@ impl Strategy for ResistanceAlc {
         {
             return Decision::Continue;
         }
-        let visited = super::visited_before(state);
-        if visited[state.next_node] {
+        if super::visited_before(state)[state.next_node] {
             // The plan is about to revisit a place: a closure is coming anyway.
             return Decision::Continue;
         }
@@ -211,73 +205,129 @@ impl Strategy for ResistanceAlc {
     }
 }
 
-fn evaluate(
-    p: &ResistanceParams,
-    multi: &arcroute::MultiGraph,
-    state: &MissionState<'_>,
-    visited: &[bool],
-    cov_body: &Matrix3<f64>,
-    e_ref: f64,
-) -> (Decision, ReplanRecord) {
-    let g = state.graph;
-    let noise = OdometryNoise::from_array(state.odometry_var_per_m);
-    let yaw_now = state.estimate[2];
-    let p_now = Vector2::new(state.estimate[0], state.estimate[1]);
-    let cov_now = predict::body_to_world(cov_body, yaw_now);
-    let node_pos = |n: NodeIx| Vector2::new(g.nodes[n].x_m, g.nodes[n].y_m);
-    let to_next = (node_pos(state.next_node) - p_now).norm();
-    let current_key = state.keyframes.saturating_sub(1);
-    let lc = predict::mat3(&state.loop_closure_cov);
-    let lc_pos = 0.5 * (lc[(0, 0)] + lc[(1, 1)]);
-    let r_world = Matrix3::from_diagonal(&nalgebra::Vector3::new(lc_pos, lc_pos, lc[(2, 2)]));
-    let mut record = empty_record(state);
+/// What every option's prediction shares.
+struct Ctx<'s, 'a> {
+    p: &'s ResistanceParams,
+    state: &'s MissionState<'a>,
+    visited: Vec<bool>,
+    noise: OdometryNoise,
+    yaw_now: f64,
+    p_now: Vector2<f64>,
+    cov_now: Matrix3<f64>,
+    current_key: usize,
+    r_world: Matrix3<f64>,
+    p_detect: f64,
+    to_next: f64,
+}
 
-    // Predicted first closure at visited place `v`, `at_m` metres from now.
-    let closure_at = |v: NodeIx, at_m: f64| -> Option<Closure> {
-        let k = state.keyframe_at_node[v]?;
-        if k >= current_key {
+impl<'s, 'a> Ctx<'s, 'a> {
+    fn new(p: &'s ResistanceParams, state: &'s MissionState<'a>, cov_body: &Matrix3<f64>) -> Self {
+        let yaw_now = state.estimate[2];
+        let p_now = Vector2::new(state.estimate[0], state.estimate[1]);
+        let lc = predict::mat3(&state.loop_closure_cov);
+        let lc_pos = 0.5 * (lc[(0, 0)] + lc[(1, 1)]);
+        let next = &state.graph.nodes[state.next_node];
+        Self {
+            p,
+            state,
+            visited: super::visited_before(state),
+            noise: OdometryNoise::from_array(state.odometry_var_per_m),
+            yaw_now,
+            p_now,
+            cov_now: predict::body_to_world(cov_body, yaw_now),
+            current_key: state.keyframes.saturating_sub(1),
+            r_world: Matrix3::from_diagonal(&nalgebra::Vector3::new(lc_pos, lc_pos, lc[(2, 2)])),
+            p_detect: predict::passage_detection_probability(
+                state.loop_radius_m,
+                state.loop_detection_probability,
+                state.keyframe_spacing_m,
+            ),
+            to_next: (Vector2::new(next.x_m, next.y_m) - p_now).norm(),
+        }
+    }
+
+    fn node_pos(&self, n: NodeIx) -> Vector2<f64> {
+        let n = &self.state.graph.nodes[n];
+        Vector2::new(n.x_m, n.y_m)
+    }
+
+    /// Posterior (map frame) of a closure at visited place `v`, reached after `at_m` metres
+    /// from now, taken as the first closure from now (the joint marginal of now and the place's
+    /// keyframe, the current block grown over `at_m`).
+    fn closure_at(&self, v: NodeIx, at_m: f64) -> Option<Matrix3<f64>> {
+        let st = self.state;
+        let k = st.keyframe_at_node[v]?;
+        if k >= self.current_key {
             return None;
         }
-        let joint = predict::mat6(&state.slam.joint_marginal(current_key, k)?);
-        let est_k = state.slam.estimate(k);
+        let joint = predict::mat6(&st.slam.joint_marginal(self.current_key, k)?);
+        let est_k = st.slam.estimate(k);
         let yaw_k = est_k
             .map(|e| e[2])
-            .or_else(|| super::arrival_heading(g, state.traversed, v))?;
-        let p_k = est_k.map_or(node_pos(v), |e| Vector2::new(e[0], e[1]));
-        let w = predict::joint_to_world(&joint, yaw_now, yaw_k);
+            .or_else(|| super::arrival_heading(st.graph, st.traversed, v))?;
+        let p_k = est_k.map_or(self.node_pos(v), |e| Vector2::new(e[0], e[1]));
+        let w = predict::joint_to_world(&joint, self.yaw_now, yaw_k);
         let s_cc = w.fixed_view::<3, 3>(0, 0).into_owned();
         let s_kk = w.fixed_view::<3, 3>(3, 3).into_owned();
         let s_ck = w.fixed_view::<3, 3>(0, 3).into_owned();
-        let f = predict::swing(p_k - p_now);
-        let s_arr = f * s_cc * f.transpose() + noise.accumulated(at_m);
-        let s_ak = f * s_ck;
-        let posterior = predict::fuse_loop_closure(&s_arr, &s_kk, &s_ak, &r_world)?;
-        Some(Closure { at_m, posterior })
-    };
-    let cost_of = |c: Option<Closure>| {
-        predict::option_cost(
-            &cov_now,
-            c.map(|c| (c.at_m, c.posterior)),
-            p.horizon_m,
-            &noise,
-        )
-    };
-
-    // Keep the plan: its first revisit within the horizon.
-    let mut s = to_next;
-    let mut keep = None;
-    for (i, step) in state.remaining.steps.iter().enumerate() {
-        s += g.edges[step.edge].length_m;
-        if s >= p.horizon_m {
-            break;
-        }
-        let n = state.remaining.nodes[i + 1];
-        if visited[n] {
-            keep = closure_at(n, s);
-            break;
-        }
+        let f = predict::swing(p_k - self.p_now);
+        let s_arr = f * s_cc * f.transpose() + self.noise.accumulated(at_m);
+        predict::fuse_loop_closure(&s_arr, &s_kk, &(f * s_ck), &self.r_world)
     }
-    let cost_keep = cost_of(keep);
+
+    /// Expected integrated RMS position error over the horizon along `route` (which starts at
+    /// `next_node`; the robot is `to_next` metres before it): every arrival at a place mapped
+    /// before is an expected closure (module docs). Past the route's end the error keeps
+    /// growing straight ahead until the horizon, so options of different length compare.
+    fn route_cost(&self, route: &Route) -> f64 {
+        let h = self.p.horizon_m;
+        let g = self.state.graph;
+        let mut cov = self.cov_now;
+        let mut pos = self.p_now;
+        let mut s = 0.0;
+        let mut cost = 0.0;
+        let legs = std::iter::once((self.state.next_node, self.to_next)).chain(
+            route
+                .steps
+                .iter()
+                .zip(&route.nodes[1..])
+                .map(|(st, &n)| (n, g.edges[st.edge].length_m)),
+        );
+        for (n, len) in legs {
+            if s >= h {
+                break;
+            }
+            let l = len.min(h - s);
+            cost += predict::error_integral(&cov, l, &self.noise);
+            let to = self.node_pos(n);
+            cov = predict::propagate(&cov, to - pos, len, &self.noise);
+            pos = to;
+            s += len;
+            if s < h && self.visited[n] {
+                if let Some(post) = self.closure_at(n, s) {
+                    if post.trace() < cov.trace() {
+                        cov = predict::expected_after_closure(&cov, &post, self.p_detect);
+                    }
+                }
+            }
+        }
+        if s < h {
+            cost += predict::error_integral(&cov, h - s, &self.noise);
+        }
+        cost
+    }
+}
+
+fn evaluate(
+    ctx: &Ctx<'_, '_>,
+    multi: &arcroute::MultiGraph,
+    e_ref: f64,
+    budget_m: f64,
+) -> (Decision, ReplanRecord) {
+    let (p, state) = (ctx.p, ctx.state);
+    let g = state.graph;
+    let mut record = super::empty_record(state);
+    let cost_keep = ctx.route_cost(state.remaining);
 
     // Detours: visited places reached first along their exploration-preferring path.
     let tree = match super::r2_tree(multi, state.explored, state.next_node, p.exploration_factor) {
@@ -287,23 +337,24 @@ fn evaluate(
             return (Decision::Continue, record);
         }
     };
-    let mut options: Vec<(f64, arcroute::Route)> = (0..g.nodes.len())
+    let visited = &ctx.visited;
+    let mut options: Vec<(f64, Route)> = (0..g.nodes.len())
         .filter(|&c| visited[c] && c != state.next_node)
         .filter_map(|c| {
             let r2 = tree.path_to(c)?;
-            if r2.length_m > p.max_detour_m || to_next + r2.length_m >= p.horizon_m {
+            if r2.length_m > p.max_detour_m || ctx.to_next + r2.length_m >= p.horizon_m {
                 return None;
             }
             if r2.nodes[1..r2.nodes.len() - 1].iter().any(|&n| visited[n]) {
                 return None; // an earlier visited place on the way is its own candidate
             }
-            Some((c, r2))
+            Some(r2)
         })
         .collect::<Vec<_>>()
         .into_par_iter()
-        .filter_map(|(c, r2)| {
-            let cl = closure_at(c, to_next + r2.length_m)?;
-            let gain = cost_keep - cost_of(Some(cl));
+        .filter_map(|r2| {
+            // Screening on R2 alone (then straight on to the horizon).
+            let gain = cost_keep - ctx.route_cost(&r2);
             (gain > 0.0).then_some((gain, r2))
         })
         .collect();
@@ -317,18 +368,25 @@ fn evaluate(
     let lambda = p.beta * e_ref;
     let best = options
         .into_par_iter()
-        .filter_map(|(gain, r2)| {
+        .filter_map(|(_, r2)| {
             let target = *r2.nodes.last()?;
             let cand: Candidate =
                 super::build_candidate(multi, state.explored, r2, target, state.end_node).ok()?;
             let extra = cand.length_m() - state.remaining.length_m;
-            let net = gain - lambda * extra;
+            if extra > budget_m {
+                return None;
+            }
             let route = cand.route().ok()?;
-            Some((net, extra, cand.target, route))
+            let net = cost_keep - ctx.route_cost(&route) - lambda * extra;
+            Some((net, extra, target, route))
         })
-        .max_by(|a, b| a.0.total_cmp(&b.0).then(b.2.cmp(&a.2)));
+        .max_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(b.2.cmp(&a.2))
+                .then(b.1.total_cmp(&a.1))
+        });
     match best {
-        Some((net, extra, target, route)) if net > 0.0 => {
+        Some((net, extra, target, route)) if net > p.min_saving * cost_keep && net > 0.0 => {
             record.chosen = Some(target);
             record.score = net;
             record.extra_m = extra;

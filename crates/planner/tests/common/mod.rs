@@ -206,6 +206,9 @@ impl Fixture {
             keyframe_at_node: &self.keyframe_at_node,
             odometry_var_per_m: [self.slam.q, self.slam.q, self.slam.v],
             loop_closure_cov: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 1e-4]],
+            loop_radius_m: 10.0,
+            loop_detection_probability: 0.8,
+            keyframe_spacing_m: 1.0,
             slam: &self.slam,
         }
     }
