@@ -588,7 +588,7 @@ mod tests {
                 g.add_pose(k as u64, Pose2::new(k as f64, 0.0, 0.0));
                 g.add_between(
                     k - 1,
-                    k as usize,
+                    k,
                     Pose2::new(1.0, 0.0, 0.0),
                     Matrix3::identity(),
                     crate::kernel::RobustKernel::None,
