@@ -85,6 +85,10 @@ pub struct Args {
     /// Do not write the HTML report and figures (tables only).
     #[arg(long)]
     pub no_report: bool,
+    /// Remove the dead-end stubs a crop leaves where roads leave the box (the graph's 2-core;
+    /// docs/roadgraph.md), as the Table 1 maps do.
+    #[arg(long)]
+    pub prune_dead_ends: bool,
 }
 
 /// A map argument: file plus optional crop.
@@ -172,6 +176,7 @@ fn load_map(
     profile: &str,
     consolidate: Option<f64>,
     attempts: usize,
+    prune_dead_ends: bool,
 ) -> anyhow::Result<Map> {
     let input = super::graph_input::GraphInput {
         file: spec.file.clone(),
@@ -180,7 +185,7 @@ fn load_map(
         consolidate,
         densify: None,
         all_components: false,
-        prune_dead_ends: false,
+        prune_dead_ends,
     };
     let graph = input.load()?;
     if graph.edges.is_empty() {
@@ -423,7 +428,15 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         .collect::<anyhow::Result<_>>()?;
     let maps: Vec<Map> = specs
         .par_iter()
-        .map(|s| load_map(s, &args.profile, args.consolidate, args.plan_attempts))
+        .map(|s| {
+            load_map(
+                s,
+                &args.profile,
+                args.consolidate,
+                args.plan_attempts,
+                args.prune_dead_ends,
+            )
+        })
         .collect::<anyhow::Result<_>>()?;
 
     let mut world_params = WorldParams::default();
