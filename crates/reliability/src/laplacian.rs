@@ -144,6 +144,16 @@ pub fn dopt_from_log_det(log_det: f64, dim: usize) -> f64 {
     (log_det / dim as f64).exp()
 }
 
+/// Row/column of node `x` in the Laplacian reduced by deleting `anchor` (`None` for the
+/// anchor itself).
+fn reduced_index(x: usize, anchor: usize) -> Option<usize> {
+    match x.cmp(&anchor) {
+        std::cmp::Ordering::Less => Some(x),
+        std::cmp::Ordering::Equal => None,
+        std::cmp::Ordering::Greater => Some(x - 1),
+    }
+}
+
 /// In-place Cholesky of a dense symmetric positive-definite matrix stored row-major in
 /// `a[i * n + j]` (only `j ≤ i` is read and overwritten with `L`); returns `log det`.
 ///
@@ -310,15 +320,7 @@ impl LogDetWorkspace {
         let a = &mut self.dense;
         a.clear();
         a.resize(dim * dim, 0.0);
-        let red = |x: usize| {
-            if x < anchor {
-                Some(x)
-            } else if x == anchor {
-                None
-            } else {
-                Some(x - 1)
-            }
-        };
+        let red = |x: usize| reduced_index(x, anchor);
         for &(u, v, w) in edges {
             if u == v || w == 0.0 {
                 continue;
@@ -341,15 +343,7 @@ impl LogDetWorkspace {
     /// Build the CSC lower triangle (diagonal first in each column) of the reduced Laplacian.
     fn build_sparse(&mut self, n_nodes: usize, edges: &[WeightedEdge], anchor: usize) {
         let dim = n_nodes - 1;
-        let red = |x: usize| {
-            if x < anchor {
-                Some(x)
-            } else if x == anchor {
-                None
-            } else {
-                Some(x - 1)
-            }
-        };
+        let red = |x: usize| reduced_index(x, anchor);
         let t = &mut self.triplets;
         t.clear();
         for i in 0..dim {
@@ -590,12 +584,7 @@ impl LaplacianFactor {
     }
 
     fn red(&self, x: usize) -> Option<usize> {
-        use std::cmp::Ordering::*;
-        match x.cmp(&self.anchor) {
-            Less => Some(x),
-            Equal => None,
-            Greater => Some(x - 1),
-        }
+        reduced_index(x, self.anchor)
     }
 
     /// Solve `L_red x = e_u − e_v` into `self.rhs`.

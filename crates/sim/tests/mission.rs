@@ -14,6 +14,33 @@ fn world(g: &RoadGraph) -> World {
     World::new(g, &WorldParams::default(), 11).unwrap()
 }
 
+/// The 4 × 4 grid (80 m blocks) most tests drive: its CPP circuit from node 0 and its world.
+struct GridCase {
+    g: RoadGraph,
+    plan: Route,
+    w: World,
+}
+
+impl GridCase {
+    fn new() -> Self {
+        let g = roadgraph::synthetic::grid(4, 4, 80.0);
+        let plan = cpp(&g, 0);
+        let w = world(&g);
+        Self { g, plan, w }
+    }
+}
+
+/// Follow `plan` with the given configuration and seed.
+fn follow(
+    g: &RoadGraph,
+    w: &World,
+    plan: &Route,
+    cfg: &MissionConfig,
+    seed: u64,
+) -> sim::mission::MissionResult {
+    run_mission(g, w, plan, &mut FollowRoute, cfg, seed).unwrap()
+}
+
 fn node(id: i64, x: f64, y: f64) -> Node {
     Node {
         osm_id: id,
@@ -41,12 +68,10 @@ fn edge(u: usize, v: usize, g: &[Node]) -> Edge {
 
 #[test]
 fn grid_mission_closes_loops_and_is_reproducible() {
-    let g = roadgraph::synthetic::grid(4, 4, 80.0);
-    let plan = cpp(&g, 0);
-    let w = world(&g);
+    let GridCase { g, plan, w } = GridCase::new();
     let cfg = MissionConfig::default();
-    let a = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
-    let b = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
+    let a = follow(&g, &w, &plan, &cfg, 5);
+    let b = follow(&g, &w, &plan, &cfg, 5);
     assert_eq!(a.keyframes, b.keyframes);
     let m = &a.metrics;
     assert!(m.loop_closures > 0, "a grid revisits its intersections");
@@ -70,27 +95,17 @@ fn grid_mission_closes_loops_and_is_reproducible() {
         (p0[0] - n0.x_m).hypot(p0[1] - n0.y_m) <= WorldParams::default().osm_offset_max_m + 1e-9
     );
     // A different seed gives a different mission.
-    let c = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 6).unwrap();
+    let c = follow(&g, &w, &plan, &cfg, 6);
     assert_ne!(a.keyframes, c.keyframes);
 }
 
 #[test]
 fn loop_closures_reduce_error_and_uncertainty() {
-    let g = roadgraph::synthetic::grid(4, 4, 80.0);
-    let plan = cpp(&g, 0);
-    let w = world(&g);
-    let with = run_mission(
-        &g,
-        &w,
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        3,
-    )
-    .unwrap();
+    let GridCase { g, plan, w } = GridCase::new();
+    let with = follow(&g, &w, &plan, &MissionConfig::default(), 3);
     let mut no_lc = MissionConfig::default();
     no_lc.loops.detection_probability = 0.0;
-    let without = run_mission(&g, &w, &plan, &mut FollowRoute, &no_lc, 3).unwrap();
+    let without = follow(&g, &w, &plan, &no_lc, 3);
     assert_eq!(without.metrics.loop_closures, 0);
     assert_eq!(without.metrics.optimizations, 0);
     assert!(with.metrics.max_uncertainty_dopt < without.metrics.max_uncertainty_dopt);
@@ -278,21 +293,11 @@ fn strategies_replace_the_plan() {
 
 #[test]
 fn false_positives_are_survived_by_the_cauchy_kernel() {
-    let g = roadgraph::synthetic::grid(4, 4, 80.0);
-    let plan = cpp(&g, 0);
-    let w = world(&g);
-    let clean = run_mission(
-        &g,
-        &w,
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        9,
-    )
-    .unwrap();
+    let GridCase { g, plan, w } = GridCase::new();
+    let clean = follow(&g, &w, &plan, &MissionConfig::default(), 9);
     let mut cfg = MissionConfig::default();
     cfg.loops.false_positive_rate = 0.01;
-    let noisy = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 9).unwrap();
+    let noisy = follow(&g, &w, &plan, &cfg, 9);
     assert!(noisy.metrics.false_positive_closures > 3);
     assert!(noisy
         .loop_closures
