@@ -128,15 +128,7 @@ fn one_edge_map_and_route_shorter_than_a_keyframe() {
     let g = RoadGraph::new(nodes, edges).unwrap();
     let plan = cpp(&g, 0);
     assert_eq!(plan.steps.len(), 2, "out and back");
-    let r = run_mission(
-        &g,
-        &world(&g),
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        1,
-    )
-    .unwrap();
+    let r = follow(&g, &world(&g), &plan, &MissionConfig::default(), 1);
     assert_eq!(r.metrics.keyframes, 61);
     assert!(
         r.metrics.loop_closures > 0,
@@ -155,15 +147,7 @@ fn one_edge_map_and_route_shorter_than_a_keyframe() {
         }],
     )
     .unwrap();
-    let r = run_mission(
-        &g,
-        &world(&g),
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        1,
-    )
-    .unwrap();
+    let r = follow(&g, &world(&g), &plan, &MissionConfig::default(), 1);
     assert_eq!(r.metrics.keyframes, 2);
     assert_eq!(r.metrics.loop_closures, 0);
     assert_eq!(r.metrics.rpe.count, 1);
@@ -173,30 +157,14 @@ fn one_edge_map_and_route_shorter_than_a_keyframe() {
 fn empty_plan_and_dead_end_start() {
     let g = roadgraph::synthetic::grid(1, 3, 50.0);
     let plan = Route::single(0);
-    let r = run_mission(
-        &g,
-        &world(&g),
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        1,
-    )
-    .unwrap();
+    let r = follow(&g, &world(&g), &plan, &MissionConfig::default(), 1);
     assert_eq!(r.metrics.keyframes, 1);
     assert_eq!(r.metrics.rpe.count, 0);
     assert_eq!(r.metrics.final_ape_se3, None);
     // Node 0 of a 1×3 grid is a dead end.
     assert_eq!(g.degrees()[0], 1);
     let plan = cpp(&g, 0);
-    let r = run_mission(
-        &g,
-        &world(&g),
-        &plan,
-        &mut FollowRoute,
-        &MissionConfig::default(),
-        2,
-    )
-    .unwrap();
+    let r = follow(&g, &world(&g), &plan, &MissionConfig::default(), 2);
     assert_eq!(r.metrics.keyframes as f64, plan.length_m.ceil() + 1.0);
 }
 
