@@ -7,6 +7,7 @@
 //! decompresses `.gz`/`.bz2` twice; the PBF reader remembers which blobs hold nodes and
 //! decodes only those in pass 2, in parallel.)
 
+pub mod features;
 pub mod pbf;
 pub mod xml;
 

@@ -50,7 +50,7 @@ fn parse_blob_header(buf: &[u8]) -> Option<(u64, String)> {
 }
 
 /// Walk the blob framing; returns the start offsets of the data blobs.
-fn check_framing<R: Read + Seek>(path: &Path, mut f: R) -> Result<Vec<u64>> {
+pub(crate) fn check_framing<R: Read + Seek>(path: &Path, mut f: R) -> Result<Vec<u64>> {
     let len = f.seek(SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
     if len == 0 {
         return Err(Error::parse(
@@ -131,7 +131,7 @@ struct Pass1 {
 
 /// Decode the data blobs at `offsets` in parallel, a few at a time (so memory holds only a
 /// bounded window of compressed blobs), keeping file order in the result.
-fn par_blobs<T: Send, R: Read + Seek + Send>(
+pub(crate) fn par_blobs<T: Send, R: Read + Seek + Send>(
     path: &Path,
     src: R,
     offsets: &[u64],

@@ -91,25 +91,25 @@ fn position(src: &dyn Source, offset: u64) -> String {
     format!("line {line}, column {col} (byte offset {offset})")
 }
 
-struct Pass<'a> {
+pub(crate) struct Pass<'a> {
     src: &'a dyn Source,
     reader: quick_xml::Reader<Box<dyn BufRead + 'a>>,
 }
 
 impl<'a> Pass<'a> {
-    fn new(src: &'a dyn Source) -> Result<Self> {
+    pub(crate) fn new(src: &'a dyn Source) -> Result<Self> {
         let reader = quick_xml::Reader::from_reader(src.open()?);
         Ok(Self { src, reader })
     }
 
-    fn err(&self, offset: u64, msg: impl Into<String>) -> Error {
+    pub(crate) fn err(&self, offset: u64, msg: impl Into<String>) -> Error {
         Error::parse(self.src.name(), position(self.src, offset), msg)
     }
 
     /// Run over every element; `f(event kind, element)` with kind 0 = start, 1 = empty,
     /// 2 = end (of `<way>` only); `f` returns `true` to stop early. Checks the document has an
     /// `<osm>` root and is not truncated (when run to the end).
-    fn run(
+    pub(crate) fn run(
         &mut self,
         mut f: impl FnMut(&mut Self, u8, &BytesStart<'_>, u64) -> Result<bool>,
     ) -> Result<()> {
@@ -187,7 +187,7 @@ impl<'a> Pass<'a> {
     }
 }
 
-fn attr<'b>(
+pub(crate) fn attr<'b>(
     p: &Pass<'_>,
     e: &'b BytesStart<'_>,
     key: &str,
@@ -221,7 +221,7 @@ fn raw_attr<'b>(
     Ok(None)
 }
 
-fn num<T: std::str::FromStr>(p: &Pass<'_>, e: &BytesStart<'_>, key: &str, at: u64) -> Result<T> {
+pub(crate) fn num<T: std::str::FromStr>(p: &Pass<'_>, e: &BytesStart<'_>, key: &str, at: u64) -> Result<T> {
     let v = raw_attr(p, e, key, at)?
         .ok_or_else(|| p.err(at, format!("<{}> without `{key}`", e.name().as_ref())))?;
     v.trim().parse().map_err(|_| {
