@@ -1,0 +1,179 @@
+//! Ray casting against analytic scenes: ranges must match the closed forms.
+
+use super::*;
+use proptest::prelude::*;
+use world3d::{Primitive, SceneBuilder};
+
+fn flat(fill: Material) -> SceneBuilder {
+    SceneBuilder::new([-100.0, -100.0, 100.0, 100.0], 0.25, fill).unwrap()
+}
+
+fn down_ray(el_deg: f32, az_deg: f32) -> [f32; 3] {
+    let (el, az) = (el_deg.to_radians(), az_deg.to_radians());
+    [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]
+}
+
+#[test]
+fn a_plane_gives_h_over_sin_elevation() {
+    let w = flat(Material::Road).build();
+    let g = Grid::new(&w, 2.0);
+    let h = 1.73f32;
+    for el in [-1.0f32, -2.0, -5.0, -8.83, -15.0, -24.33, -60.0] {
+        for az in [0.0f32, 33.0, 90.0, 181.0, 275.0] {
+            let d = down_ray(el, az);
+            let hit = g.cast([3.0, -7.0, h], d, 1e-3, 500.0).unwrap();
+            let expect = h / (-el.to_radians()).sin();
+            assert!((hit.t_m - expect).abs() < 1e-3 * expect, "el {el} az {az}: {} vs {expect}", hit.t_m);
+            assert_eq!(hit.material, Material::Road);
+            assert_eq!(hit.normal, [0.0, 0.0, 1.0]);
+        }
+    }
+    // Upward and horizontal rays miss.
+    assert!(g.cast([0.0, 0.0, h], down_ray(0.0, 10.0), 1e-3, 500.0).is_none());
+    assert!(g.cast([0.0, 0.0, h], down_ray(10.0, 10.0), 1e-3, 500.0).is_none());
+}
+
+#[test]
+fn a_box_gives_the_face_distance_and_its_roof() {
+    let mut b = flat(Material::Road);
+    b.aabb([10.0, -5.0, 14.0, 5.0], 0.0, 3.0, Material::Building);
+    let w = b.build();
+    let g = Grid::new(&w, 2.0);
+    let o = [0.0f32, 0.0, 1.0];
+    // Straight at the face x = 10.
+    let hit = g.cast(o, [1.0, 0.0, 0.0], 1e-3, 100.0).unwrap();
+    assert!((hit.t_m - 10.0).abs() < 1e-4, "{}", hit.t_m);
+    assert_eq!(hit.material, Material::Building);
+    assert_eq!(hit.normal, [-1.0, 0.0, 0.0]);
+    // Oblique in azimuth: x = 10 at t = 10 / cos(az) if |y| < 5 there.
+    for az in [-20.0f32, -5.0, 12.0, 25.0] {
+        let d = down_ray(0.0, az);
+        let hit = g.cast(o, d, 1e-3, 100.0).unwrap();
+        let expect = 10.0 / az.to_radians().cos();
+        assert!((hit.t_m - expect).abs() < 1e-3, "az {az}: {} vs {expect}", hit.t_m);
+    }
+    // Above the box: a ray from above hits the roof at z = 3.
+    let hit = g.cast([12.0, 0.0, 10.0], [0.0, 0.0, -1.0], 1e-3, 100.0).unwrap();
+    assert!((hit.t_m - 7.0).abs() < 1e-4);
+    // Over the front edge, down onto the roof (z = 3 reached at x ≈ 12.9 < 14).
+    let d = down_ray(-4.0, 0.0);
+    let hit = g.cast([0.0, 0.0, 3.9], d, 1e-3, 200.0).unwrap();
+    let expect = 0.9 / 4.0f32.to_radians().sin();
+    assert!((hit.t_m - expect).abs() < 1e-3, "{} vs {expect}", hit.t_m);
+    // Shallower: over the whole box, onto the ground beyond the raster (outside material).
+    let d = down_ray(-2.0, 0.0);
+    let hit = g.cast([0.0, 0.0, 3.9], d, 1e-3, 300.0).unwrap();
+    let expect = 3.9 / 2.0f32.to_radians().sin();
+    assert!((hit.t_m - expect).abs() < 1e-2 * expect, "{} vs {expect}", hit.t_m);
+}
+
+#[test]
+fn cylinders_spheres_and_kerbs_match_closed_forms() {
+    let mut b = flat(Material::Road);
+    b.push(Primitive::Cylinder {
+        center: [10.0, 0.0],
+        radius_m: 0.5,
+        z0_m: 0.0,
+        z1_m: 3.0,
+        material: Material::Trunk,
+    });
+    b.push(Primitive::Sphere {
+        center: [0.0, 20.0, 2.0],
+        radius_m: 2.0,
+        material: Material::Canopy,
+    });
+    // A sidewalk band for y < -6 (kerb at y = -6).
+    b.ground_mut().paint_ring(
+        &[[-100.0, -100.0], [100.0, -100.0], [100.0, -6.0], [-100.0, -6.0], [-100.0, -100.0]],
+        Material::Sidewalk,
+        &[],
+    );
+    let w = b.build();
+    let g = Grid::new(&w, 2.0);
+    let o = [0.0f32, 0.0, 1.0];
+    let hit = g.cast(o, [1.0, 0.0, 0.0], 1e-3, 100.0).unwrap();
+    assert!((hit.t_m - 9.5).abs() < 1e-4 && hit.material == Material::Trunk);
+    let hit = g.cast([0.0, 0.0, 2.0], [0.0, 1.0, 0.0], 1e-3, 100.0).unwrap();
+    assert!((hit.t_m - 18.0).abs() < 1e-4 && hit.material == Material::Canopy);
+    // Towards the sidewalk: the top at 0.12 m or the kerb face at y = -6.
+    let d = down_ray(-10.0, -90.0);
+    let hit = g.cast([0.0, 0.0, 1.73], d, 1e-3, 100.0).unwrap();
+    let t_top = (1.73 - 0.12) / 10.0f32.to_radians().sin();
+    let t_face = 6.0 / 10.0f32.to_radians().cos();
+    let z_face = 1.73 - t_face * 10.0f32.to_radians().sin();
+    let expect = if z_face > 0.12 { t_top } else { t_face };
+    assert!((hit.t_m - expect).abs() < 2e-2, "{} vs {expect}", hit.t_m);
+    // A steep ray reaches the road at 0 before the kerb.
+    let d = down_ray(-30.0, -90.0);
+    let hit = g.cast([0.0, 0.0, 1.73], d, 1e-3, 100.0).unwrap();
+    assert_eq!(hit.material, Material::Road);
+    // A shallow ray towards the kerb: hits the kerb face (z at y = -6 below 0.12).
+    let d = down_ray(-15.5, -90.0);
+    let hit = g.cast([0.0, 0.0, 1.73], d, 1e-3, 100.0).unwrap();
+    assert_eq!(hit.material, Material::Kerb, "{hit:?}");
+    assert!((hit.t_m * d[1].abs() - 6.0).abs() < 0.3);
+}
+
+#[test]
+fn kitti_pattern_has_64_rings_and_the_table_geometry() {
+    let rays = Pattern::kitti_hdl64e().rays(0);
+    assert_eq!(rays.len(), 128_000);
+    assert!((HDL64E_ELEVATIONS_DEG[0] - 2.0).abs() < 1e-12);
+    assert!((HDL64E_ELEVATIONS_DEG[63] + 24.33).abs() < 1e-9);
+    let max_ring = rays.iter().map(|r| r.1).max().unwrap();
+    assert_eq!(max_ring, 63);
+    let livox0 = Pattern::livox_mid360().rays(0);
+    let livox1 = Pattern::livox_mid360().rays(1);
+    assert_eq!(livox0.len(), 20_000);
+    assert_ne!(livox0[0].0, livox1[0].0, "the pattern must not repeat");
+    for (d, _) in &livox0 {
+        let el = d[2].asin().to_degrees();
+        assert!((-7.01..=52.01).contains(&el), "{el}");
+    }
+}
+
+#[test]
+fn scans_are_labelled_reproducible_and_noisy() {
+    let mut b = flat(Material::Road);
+    b.aabb([10.0, -50.0, 20.0, 50.0], 0.0, 8.0, Material::Building);
+    b.ground_mut().paint_ring(
+        &[[-100.0, -100.0], [0.0, -100.0], [0.0, 100.0], [-100.0, 100.0], [-100.0, -100.0]],
+        Material::Grass,
+        &[],
+    );
+    let w = b.build();
+    let lidar = Lidar::new(&w, Pattern::kitti_hdl64e(), Noise::default());
+    let pose = SensorPose {
+        position_m: [0.0, 0.0, KITTI_SENSOR_HEIGHT_M],
+        yaw_rad: 0.0,
+    };
+    let s1 = lidar.scan(&pose, 0, 7);
+    let s2 = lidar.scan(&pose, 0, 7);
+    assert_eq!(s1, s2);
+    let s3 = lidar.scan(&pose, 0, 8);
+    assert_ne!(s1.points, s3.points);
+    for l in Label::ALL {
+        assert!(s1.label.contains(&l), "no {l:?} point");
+    }
+    // Every building point lies on the face x = 10 (±noise) or behind it.
+    for (p, m) in s1.points.iter().zip(&s1.material) {
+        if *m == Material::Building {
+            assert!(p[0] > 9.9, "{p:?}");
+        }
+    }
+    assert!(s1.len() > 100_000 && s1.len() < s1.rays);
+}
+
+proptest! {
+    /// A ray from anywhere above the plane, pointing down, lands at h / sin(-el).
+    #[test]
+    fn plane_range_is_exact_everywhere(x in -80.0f32..80.0, y in -80.0f32..80.0,
+                                       h in 0.5f32..5.0, el in -80.0f32..-1.0, az in 0.0f32..360.0) {
+        let w = flat(Material::Terrain).build();
+        let g = Grid::new(&w, 2.0);
+        let d = down_ray(el, az);
+        let expect = h / (-el.to_radians()).sin();
+        let hit = g.cast([x, y, h], d, 1e-3, 1e4).unwrap();
+        prop_assert!((hit.t_m - expect).abs() < 2e-3 * expect.max(1.0));
+    }
+}
