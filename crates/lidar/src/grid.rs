@@ -231,7 +231,14 @@ impl Grid {
         best
     }
 
-    fn march_objects(&self, o: [f32; 3], d: [f32; 3], t_min: f32, t_end: f32, best: &mut Option<Hit>) {
+    fn march_objects(
+        &self,
+        o: [f32; 3],
+        d: [f32; 3],
+        t_min: f32,
+        t_end: f32,
+        best: &mut Option<Hit>,
+    ) {
         let inv = [1.0 / d[0], 1.0 / d[1]];
         // Clip to the grid box.
         let lo = self.origin;
@@ -274,8 +281,16 @@ impl Grid {
         };
         let mut t_next = [next_boundary(ix, 0), next_boundary(iy, 1)];
         let delta = [
-            if d[0].abs() < 1e-9 { f32::INFINITY } else { self.cell * inv[0].abs() },
-            if d[1].abs() < 1e-9 { f32::INFINITY } else { self.cell * inv[1].abs() },
+            if d[0].abs() < 1e-9 {
+                f32::INFINITY
+            } else {
+                self.cell * inv[0].abs()
+            },
+            if d[1].abs() < 1e-9 {
+                f32::INFINITY
+            } else {
+                self.cell * inv[1].abs()
+            },
         ];
         loop {
             let c = iy as usize * self.nx + ix as usize;
@@ -311,7 +326,14 @@ impl Grid {
     }
 
     #[inline]
-    fn hit_prim(&self, id: usize, o: [f32; 3], d: [f32; 3], t_min: f32, t_max: f32) -> Option<(f32, [f32; 3])> {
+    fn hit_prim(
+        &self,
+        id: usize,
+        o: [f32; 3],
+        d: [f32; 3],
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, [f32; 3])> {
         match self.prims[id] {
             Prim::Wall { a, b, z0, z1 } => {
                 // Ray (xy) against the segment: o + t d = a + s (b - a).
@@ -462,8 +484,16 @@ impl Grid {
         };
         let mut t_next = [nb(ix, 0, self.g_origin[0]), nb(iy, 1, self.g_origin[1])];
         let delta = [
-            if d[0].abs() < 1e-9 { f32::INFINITY } else { c / d[0].abs() },
-            if d[1].abs() < 1e-9 { f32::INFINITY } else { c / d[1].abs() },
+            if d[0].abs() < 1e-9 {
+                f32::INFINITY
+            } else {
+                c / d[0].abs()
+            },
+            if d[1].abs() < 1e-9 {
+                f32::INFINITY
+            } else {
+                c / d[1].abs()
+            },
         ];
         let mut t_enter = t_start;
         let mut first = true;

@@ -136,13 +136,17 @@ impl Pattern {
                 ..
             } => {
                 let n = (points_per_s / frame_hz).round().max(1.0) as u64;
-                let (lo, hi) = (elevation_min_deg.to_radians(), elevation_max_deg.to_radians());
+                let (lo, hi) = (
+                    elevation_min_deg.to_radians(),
+                    elevation_max_deg.to_radians(),
+                );
                 let f_el = frame_hz * 97.0 * std::f64::consts::SQRT_2;
                 (0..n)
                     .map(|k| {
                         let laser = k % 4;
                         let tau = (frame * n + k) as f64 / points_per_s;
-                        let az = std::f64::consts::TAU * (tau * frame_hz * 1.0 + laser as f64 * 0.25);
+                        let az =
+                            std::f64::consts::TAU * (tau * frame_hz * 1.0 + laser as f64 * 0.25);
                         let ph = (tau * f_el + laser as f64 * 0.31).fract();
                         let tri = if ph < 0.5 { 2.0 * ph } else { 2.0 - 2.0 * ph };
                         (dir(az, lo + (hi - lo) * tri), laser as u16)
@@ -244,10 +248,20 @@ pub struct SensorPose {
 #[derive(Debug, Clone)]
 pub struct Lidar {
     grid: Grid,
+    /// The rays of a repeating pattern, computed once.
+    fixed_rays: Option<Vec<([f32; 3], u16)>>,
     /// Scan pattern.
     pub pattern: Pattern,
     /// Noise model.
     pub noise: Noise,
+}
+
+/// One return of one ray.
+struct Return {
+    p: [f32; 3],
+    intensity: f32,
+    ring: u16,
+    material: Material,
 }
 
 #[inline]
@@ -269,8 +283,10 @@ pub const GRID_CELL_M: f64 = 2.0;
 impl Lidar {
     /// A LiDAR in `world` (builds the grid: O(primitives)).
     pub fn new(world: &World3d, pattern: Pattern, noise: Noise) -> Lidar {
+        let fixed_rays = matches!(pattern, Pattern::Spinning { .. }).then(|| pattern.rays(0));
         Lidar {
             grid: Grid::new(world, GRID_CELL_M),
+            fixed_rays,
             pattern,
             noise,
         }
@@ -284,13 +300,20 @@ impl Lidar {
     /// Casts frame `frame` from `pose`; `seed` drives noise and dropouts. Parallel over rays
     /// (rayon); deterministic for equal inputs.
     pub fn scan(&self, pose: &SensorPose, frame: u64, seed: u64) -> Scan {
-        let rays = self.pattern.rays(frame);
+        let frame_rays;
+        let rays = match &self.fixed_rays {
+            Some(r) => r,
+            None => {
+                frame_rays = self.pattern.rays(frame);
+                &frame_rays
+            }
+        };
         let (s, c) = (pose.yaw_rad.sin() as f32, pose.yaw_rad.cos() as f32);
         let o = pose.position_m.map(|v| v as f32);
         let max_r = self.pattern.max_range_m() as f32;
         let nz = self.noise;
         let base = splitmix(seed ^ splitmix(frame));
-        let results: Vec<Option<([f32; 3], f32, u16, Material)>> = rays
+        let results: Vec<Option<Return>> = rays
             .par_iter()
             .enumerate()
             .with_min_len(2048)
@@ -315,22 +338,34 @@ impl Lidar {
                 if r < nz.min_range_m as f32 || r >= max_r {
                     return None;
                 }
-                let cos = (hit.normal[0] * d[0] + hit.normal[1] * d[1] + hit.normal[2] * d[2]).abs();
+                let cos =
+                    (hit.normal[0] * d[0] + hit.normal[1] * d[1] + hit.normal[2] * d[2]).abs();
                 let refl = (hit.material.reflectance() * (0.5 + 0.5 * cos) + 0.05 * (u2 - 0.5))
                     .clamp(0.0, 1.0);
-                Some(([ds[0] * r, ds[1] * r, ds[2] * r], refl, ring, hit.material))
+                Some(Return {
+                    p: [ds[0] * r, ds[1] * r, ds[2] * r],
+                    intensity: refl,
+                    ring,
+                    material: hit.material,
+                })
             })
             .collect();
         let mut out = Scan {
             rays: rays.len(),
             ..Scan::default()
         };
-        for (p, i, ring, m) in results.into_iter().flatten() {
-            out.points.push(p);
-            out.intensity.push(i);
-            out.ring.push(ring);
-            out.material.push(m);
-            out.label.push(m.label());
+        let n = results.iter().flatten().count();
+        out.points.reserve(n);
+        out.intensity.reserve(n);
+        out.ring.reserve(n);
+        out.material.reserve(n);
+        out.label.reserve(n);
+        for r in results.into_iter().flatten() {
+            out.points.push(r.p);
+            out.intensity.push(r.intensity);
+            out.ring.push(r.ring);
+            out.material.push(r.material);
+            out.label.push(r.material.label());
         }
         out
     }

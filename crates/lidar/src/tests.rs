@@ -23,14 +23,22 @@ fn a_plane_gives_h_over_sin_elevation() {
             let d = down_ray(el, az);
             let hit = g.cast([3.0, -7.0, h], d, 1e-3, 500.0).unwrap();
             let expect = h / (-el.to_radians()).sin();
-            assert!((hit.t_m - expect).abs() < 1e-3 * expect, "el {el} az {az}: {} vs {expect}", hit.t_m);
+            assert!(
+                (hit.t_m - expect).abs() < 1e-3 * expect,
+                "el {el} az {az}: {} vs {expect}",
+                hit.t_m
+            );
             assert_eq!(hit.material, Material::Road);
             assert_eq!(hit.normal, [0.0, 0.0, 1.0]);
         }
     }
     // Upward and horizontal rays miss.
-    assert!(g.cast([0.0, 0.0, h], down_ray(0.0, 10.0), 1e-3, 500.0).is_none());
-    assert!(g.cast([0.0, 0.0, h], down_ray(10.0, 10.0), 1e-3, 500.0).is_none());
+    assert!(g
+        .cast([0.0, 0.0, h], down_ray(0.0, 10.0), 1e-3, 500.0)
+        .is_none());
+    assert!(g
+        .cast([0.0, 0.0, h], down_ray(10.0, 10.0), 1e-3, 500.0)
+        .is_none());
 }
 
 #[test]
@@ -50,10 +58,16 @@ fn a_box_gives_the_face_distance_and_its_roof() {
         let d = down_ray(0.0, az);
         let hit = g.cast(o, d, 1e-3, 100.0).unwrap();
         let expect = 10.0 / az.to_radians().cos();
-        assert!((hit.t_m - expect).abs() < 1e-3, "az {az}: {} vs {expect}", hit.t_m);
+        assert!(
+            (hit.t_m - expect).abs() < 1e-3,
+            "az {az}: {} vs {expect}",
+            hit.t_m
+        );
     }
     // Above the box: a ray from above hits the roof at z = 3.
-    let hit = g.cast([12.0, 0.0, 10.0], [0.0, 0.0, -1.0], 1e-3, 100.0).unwrap();
+    let hit = g
+        .cast([12.0, 0.0, 10.0], [0.0, 0.0, -1.0], 1e-3, 100.0)
+        .unwrap();
     assert!((hit.t_m - 7.0).abs() < 1e-4);
     // Over the front edge, down onto the roof (z = 3 reached at x ≈ 12.9 < 14).
     let d = down_ray(-4.0, 0.0);
@@ -64,7 +78,11 @@ fn a_box_gives_the_face_distance_and_its_roof() {
     let d = down_ray(-2.0, 0.0);
     let hit = g.cast([0.0, 0.0, 3.9], d, 1e-3, 300.0).unwrap();
     let expect = 3.9 / 2.0f32.to_radians().sin();
-    assert!((hit.t_m - expect).abs() < 1e-2 * expect, "{} vs {expect}", hit.t_m);
+    assert!(
+        (hit.t_m - expect).abs() < 1e-2 * expect,
+        "{} vs {expect}",
+        hit.t_m
+    );
 }
 
 #[test]
@@ -84,7 +102,13 @@ fn cylinders_spheres_and_kerbs_match_closed_forms() {
     });
     // A sidewalk band for y < -6 (kerb at y = -6).
     b.ground_mut().paint_ring(
-        &[[-100.0, -100.0], [100.0, -100.0], [100.0, -6.0], [-100.0, -6.0], [-100.0, -100.0]],
+        &[
+            [-100.0, -100.0],
+            [100.0, -100.0],
+            [100.0, -6.0],
+            [-100.0, -6.0],
+            [-100.0, -100.0],
+        ],
         Material::Sidewalk,
         &[],
     );
@@ -93,7 +117,9 @@ fn cylinders_spheres_and_kerbs_match_closed_forms() {
     let o = [0.0f32, 0.0, 1.0];
     let hit = g.cast(o, [1.0, 0.0, 0.0], 1e-3, 100.0).unwrap();
     assert!((hit.t_m - 9.5).abs() < 1e-4 && hit.material == Material::Trunk);
-    let hit = g.cast([0.0, 0.0, 2.0], [0.0, 1.0, 0.0], 1e-3, 100.0).unwrap();
+    let hit = g
+        .cast([0.0, 0.0, 2.0], [0.0, 1.0, 0.0], 1e-3, 100.0)
+        .unwrap();
     assert!((hit.t_m - 18.0).abs() < 1e-4 && hit.material == Material::Canopy);
     // Towards the sidewalk: the top at 0.12 m or the kerb face at y = -6.
     let d = down_ray(-10.0, -90.0);
@@ -137,7 +163,13 @@ fn scans_are_labelled_reproducible_and_noisy() {
     let mut b = flat(Material::Road);
     b.aabb([10.0, -50.0, 20.0, 50.0], 0.0, 8.0, Material::Building);
     b.ground_mut().paint_ring(
-        &[[-100.0, -100.0], [0.0, -100.0], [0.0, 100.0], [-100.0, 100.0], [-100.0, -100.0]],
+        &[
+            [-100.0, -100.0],
+            [0.0, -100.0],
+            [0.0, 100.0],
+            [-100.0, 100.0],
+            [-100.0, -100.0],
+        ],
         Material::Grass,
         &[],
     );

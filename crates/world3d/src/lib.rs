@@ -269,7 +269,7 @@ impl Ground {
     /// A raster over `bbox` (`[min_x, min_y, max_x, max_y]`) filled with `fill`.
     pub fn new(bbox: [f64; 4], cell_m: f64, fill: Material, kerb_height_m: f64) -> Result<Ground> {
         let ok = bbox.iter().all(|v| v.is_finite()) && bbox[2] > bbox[0] && bbox[3] > bbox[1];
-        if !ok || !(cell_m.is_finite() && cell_m > 0.0) {
+        if !(ok && cell_m.is_finite() && cell_m > 0.0) {
             return Err(Error::BadBox { bbox, cell_m });
         }
         let nx = ((bbox[2] - bbox[0]) / cell_m).ceil() as usize;
@@ -490,7 +490,13 @@ impl SceneBuilder {
 
     /// Adds an axis-aligned box `[x0, y0, x1, y1]` from `z0_m` to `z1_m`.
     pub fn aabb(&mut self, b: [f64; 4], z0_m: f64, z1_m: f64, m: Material) -> &mut Self {
-        let ring = [[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]], [b[0], b[1]]];
+        let ring = [
+            [b[0], b[1]],
+            [b[2], b[1]],
+            [b[2], b[3]],
+            [b[0], b[3]],
+            [b[0], b[1]],
+        ];
         self.prism(&ring, z0_m, z1_m, m)
     }
 
@@ -585,7 +591,13 @@ mod tests {
         let mut g = Ground::new([0.0, 0.0, 20.0, 20.0], 0.5, Material::Terrain, 0.12).unwrap();
         g.paint_band(&[[0.0, 10.0], [20.0, 10.0]], 3.0, Material::Road, &[]);
         g.paint_ring(
-            &[[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0], [0.0, 0.0]],
+            &[
+                [0.0, 0.0],
+                [20.0, 0.0],
+                [20.0, 20.0],
+                [0.0, 20.0],
+                [0.0, 0.0],
+            ],
             Material::Grass,
             &[Material::Road],
         );

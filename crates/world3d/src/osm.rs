@@ -111,7 +111,12 @@ impl WorldParams {
                 })
             }
         };
-        check("raster_cell_m", self.raster_cell_m, self.raster_cell_m > 0.0, "> 0")?;
+        check(
+            "raster_cell_m",
+            self.raster_cell_m,
+            self.raster_cell_m > 0.0,
+            "> 0",
+        )?;
         check("margin_m", self.margin_m, self.margin_m >= 0.0, ">= 0")?;
         check(
             "kerb_height_m",
@@ -147,9 +152,17 @@ impl WorldParams {
     }
 }
 
+/// A road edge in the true frame with its profile `(half-width m, drivable, sidewalk)`.
+type TrueRoad = (Vec<[f64; 2]>, (f64, bool, bool));
+
 /// Half-width of a carriageway, metres, and whether it has sidewalks.
 fn road_profile(e: &roadgraph::Edge) -> (f64, bool, bool) {
-    let tag = |k: &str| e.tags.iter().find(|(kk, _)| kk == k).map(|(_, v)| v.as_str());
+    let tag = |k: &str| {
+        e.tags
+            .iter()
+            .find(|(kk, _)| kk == k)
+            .map(|(_, v)| v.as_str())
+    };
     let hw = e.highway.as_deref().unwrap_or("road");
     let class_width = match hw.trim_end_matches("_link") {
         "motorway" | "trunk" => 11.0,
@@ -215,7 +228,8 @@ impl Occupancy {
         }
     }
     fn range(&self, b: [f64; 4]) -> (usize, usize, usize, usize) {
-        let f = |v: f64, o: f64, n: usize| (((v - o) / self.cell_m).floor().max(0.0) as usize).min(n);
+        let f =
+            |v: f64, o: f64, n: usize| (((v - o) / self.cell_m).floor().max(0.0) as usize).min(n);
         (
             f(b[0], self.origin[0], self.nx),
             f(b[1], self.origin[1], self.ny),
@@ -291,7 +305,7 @@ pub fn from_osm(
         return Err(Error::NoRoads);
     }
     let tr = |pts: &[[f64; 2]]| -> Vec<[f64; 2]> { pts.iter().map(|p| to_true(*p)).collect() };
-    let roads: Vec<(Vec<[f64; 2]>, (f64, bool, bool))> = graph
+    let roads: Vec<TrueRoad> = graph
         .edges
         .iter()
         .map(|e| (tr(&e.geometry), road_profile(e)))
@@ -361,7 +375,9 @@ pub fn from_osm(
         if !intersects(bb, bbox) {
             continue;
         }
-        let mut brng = ChaCha8Rng::seed_from_u64(seed ^ (bd.osm_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let mut brng = ChaCha8Rng::seed_from_u64(
+            seed ^ (bd.osm_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
         let (lo, hi) = params.default_height_m;
         let h = bd
             .height_m
@@ -450,7 +466,12 @@ pub fn from_osm(
             if !drivable {
                 continue;
             }
-            let edge_off = hw + if *sidewalk { params.sidewalk_width_m } else { 0.5 };
+            let edge_off = hw
+                + if *sidewalk {
+                    params.sidewalk_width_m
+                } else {
+                    0.5
+                };
             for w in g.windows(2) {
                 let (a, c) = (w[0], w[1]);
                 let (dx, dy) = (c[0] - a[0], c[1] - a[1]);
@@ -482,8 +503,14 @@ pub fn from_osm(
                         ];
                         let bb = ring_bbox(&ring);
                         let probe = ring[..4].iter().copied().chain([
-                            [(ring[0][0] + ring[2][0]) / 2.0, (ring[0][1] + ring[2][1]) / 2.0],
-                            [(ring[0][0] + ring[1][0]) / 2.0, (ring[0][1] + ring[1][1]) / 2.0],
+                            [
+                                (ring[0][0] + ring[2][0]) / 2.0,
+                                (ring[0][1] + ring[2][1]) / 2.0,
+                            ],
+                            [
+                                (ring[0][0] + ring[1][0]) / 2.0,
+                                (ring[0][1] + ring[1][1]) / 2.0,
+                            ],
                         ]);
                         let clear = !osm_near.any(grow(bb, params.fill.clearance_m))
                             && !occ.any(bb)

@@ -245,15 +245,11 @@ impl Collected {
             };
             match kind {
                 Kind::TreeRow => out.trees.extend(g),
-                Kind::Barrier(k, h) => {
-                    if g.len() >= 2 {
-                        out.barriers.push(Barrier {
-                            kind: *k,
-                            line: g,
-                            height_m: *h,
-                        });
-                    }
-                }
+                Kind::Barrier(k, h) if g.len() >= 2 => out.barriers.push(Barrier {
+                    kind: *k,
+                    line: g,
+                    height_m: *h,
+                }),
                 Kind::Building { .. } | Kind::Area(_) if closed(refs) => {
                     push_polygon(&mut out, *id, kind, g, Vec::new());
                 }
@@ -594,9 +590,14 @@ mod tests {
     #[test]
     fn truncated_xml_is_an_error_with_a_position() {
         let cut = &XML[..XML.len() / 2];
-        let e = read_bytes(cut.as_bytes(), Path::new("cut.osm"), Format::OsmXml, &proj())
-            .unwrap_err()
-            .to_string();
+        let e = read_bytes(
+            cut.as_bytes(),
+            Path::new("cut.osm"),
+            Format::OsmXml,
+            &proj(),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("cut.osm") && e.contains("line"), "{e}");
     }
 }

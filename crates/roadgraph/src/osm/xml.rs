@@ -221,7 +221,12 @@ fn raw_attr<'b>(
     Ok(None)
 }
 
-pub(crate) fn num<T: std::str::FromStr>(p: &Pass<'_>, e: &BytesStart<'_>, key: &str, at: u64) -> Result<T> {
+pub(crate) fn num<T: std::str::FromStr>(
+    p: &Pass<'_>,
+    e: &BytesStart<'_>,
+    key: &str,
+    at: u64,
+) -> Result<T> {
     let v = raw_attr(p, e, key, at)?
         .ok_or_else(|| p.err(at, format!("<{}> without `{key}`", e.name().as_ref())))?;
     v.trim().parse().map_err(|_| {
