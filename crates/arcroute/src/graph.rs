@@ -17,25 +17,7 @@ pub struct MultiGraph {
     lens: Vec<f64>,
 }
 
-/// Connected components of a [`MultiGraph`].
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Components {
-    /// Number of components (isolated nodes count as components).
-    pub count: usize,
-    /// Component id of every node, `0..count`, numbered by smallest node.
-    pub of: Vec<u32>,
-}
-
-impl Components {
-    /// Size (node count) of every component.
-    pub fn sizes(&self) -> Vec<usize> {
-        let mut s = vec![0; self.count];
-        for &c in &self.of {
-            s[c as usize] += 1;
-        }
-        s
-    }
-}
+pub use alc_types::Components;
 
 impl MultiGraph {
     /// Build the adjacency of `g`, rejecting out-of-range end nodes and lengths that are NaN,
@@ -190,33 +172,9 @@ impl MultiGraph {
         }
     }
 
-    /// Connected components (breadth-first, ids numbered by smallest node).
+    /// Connected components (ids numbered by smallest node).
     pub fn components(&self) -> Components {
-        let n = self.node_count();
-        let mut of = vec![u32::MAX; n];
-        let mut count = 0u32;
-        let mut queue = Vec::new();
-        for s in 0..n {
-            if of[s] != u32::MAX {
-                continue;
-            }
-            of[s] = count;
-            queue.clear();
-            queue.push(s);
-            while let Some(x) = queue.pop() {
-                for &(_, y) in self.neighbors(x) {
-                    if of[y] == u32::MAX {
-                        of[y] = count;
-                        queue.push(y);
-                    }
-                }
-            }
-            count += 1;
-        }
-        Components {
-            count: count as usize,
-            of,
-        }
+        alc_types::components(self.node_count(), self.ends.iter().copied())
     }
 
     /// The subgraph of the edges with `keep[e]`, over the same nodes, with the original edge

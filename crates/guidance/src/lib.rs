@@ -30,7 +30,7 @@ pub use bitimage::BitImage;
 pub use grid::{Cell, Grid, GridParams, PointClass};
 pub use morph::Rect;
 pub use pipeline::{
-    guide_step, ChoiceSource, Guidance, GuidanceParams, RobotPose, Stages, WaypointChoice,
+    guide_step, ChoiceSource, Guidance, GuidanceParams, Pose2, Stages, WaypointChoice,
 };
 pub use score::ScoreMethod;
 pub use thin::ThinningTable;

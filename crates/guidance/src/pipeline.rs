@@ -62,23 +62,9 @@ impl Default for GuidanceParams {
     }
 }
 
-/// The robot's pose in the world frame: metres, x east, y north, yaw from +x (radians).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RobotPose {
-    /// East, metres.
-    pub x_m: f64,
-    /// North, metres.
-    pub y_m: f64,
-    /// Heading, radians counter-clockwise from east.
-    pub yaw_rad: f64,
-}
-
-impl RobotPose {
-    /// A pose from its parts.
-    pub fn new(x_m: f64, y_m: f64, yaw_rad: f64) -> Self {
-        RobotPose { x_m, y_m, yaw_rad }
-    }
-}
+/// The robot's pose in the world frame: metres, x east, y north, yaw from +x (radians); the
+/// one SE(2) pose type of the workspace.
+pub use alc_types::Pose2;
 
 /// Where the chosen waypoint came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -209,7 +195,7 @@ impl Guidance {
     pub fn step(
         &mut self,
         grid: &Grid,
-        robot: RobotPose,
+        robot: Pose2,
         osm_waypoint: [f64; 2],
         time_s: f64,
     ) -> WaypointChoice {
@@ -221,7 +207,7 @@ impl Guidance {
     pub fn step_with_stages(
         &mut self,
         grid: &Grid,
-        robot: RobotPose,
+        robot: Pose2,
         osm: [f64; 2],
         time_s: f64,
     ) -> (WaypointChoice, Option<Stages>) {
@@ -283,7 +269,7 @@ impl Guidance {
         }
         self.window.push(time_s, &frame_exits);
         let cands = self.window.exits();
-        let pose = [robot.x_m, robot.y_m, robot.yaw_rad];
+        let pose = robot.to_array();
         let Some((best, best_score, _)) = score(&self.params.score, &cands, pose, osm) else {
             let r = "no scorable exit".to_string();
             return (self.fallback(osm, r, frame_exits), Some(st));
@@ -321,7 +307,7 @@ impl Guidance {
 pub fn guide_step(
     state: &mut Guidance,
     grid: &Grid,
-    robot: RobotPose,
+    robot: Pose2,
     osm_waypoint: [f64; 2],
     time_s: f64,
 ) -> WaypointChoice {

@@ -6,7 +6,7 @@
 
 use crate::bitimage::BitImage;
 use crate::grid::Grid;
-use crate::pipeline::{RobotPose, Stages, WaypointChoice};
+use crate::pipeline::{Pose2, Stages, WaypointChoice};
 use crate::{Error, Result};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::{draw_filled_circle_mut, draw_hollow_circle_mut, draw_line_segment_mut};
@@ -80,7 +80,7 @@ pub fn render(
     grid: &Grid,
     stages: &Stages,
     choice: &WaypointChoice,
-    robot: RobotPose,
+    robot: Pose2,
     osm: [f64; 2],
 ) -> Vec<(&'static str, RgbImage)> {
     let rad = marker_radius(grid);
@@ -182,7 +182,7 @@ pub fn write_frame(
     grid: &Grid,
     stages: &Stages,
     choice: &WaypointChoice,
-    robot: RobotPose,
+    robot: Pose2,
     osm: [f64; 2],
 ) -> Result<Vec<PathBuf>> {
     let pics = render(grid, stages, choice, robot, osm);

@@ -88,16 +88,7 @@ pub struct Terms {
     pub heading_change_rad: f64,
 }
 
-/// Wrap an angle to (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
-    let mut a = a % std::f64::consts::TAU;
-    if a > std::f64::consts::PI {
-        a -= std::f64::consts::TAU;
-    } else if a <= -std::f64::consts::PI {
-        a += std::f64::consts::TAU;
-    }
-    a
-}
+pub use alc_types::wrap_angle;
 
 /// The four terms of exit `e` for a robot at `robot` (x, y, yaw) and OSM waypoint `osm`.
 pub fn terms(e: [f64; 2], robot: [f64; 3], osm: [f64; 2]) -> Terms {

@@ -1,7 +1,7 @@
 //! The whole frame: exits on a synthetic T junction, and the bad-input fallbacks.
 
 use guidance::{
-    ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, RobotPose, ScoreMethod,
+    ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, Pose2, ScoreMethod,
 };
 
 /// A grid around the origin with an east-west road (|y| < 3 m) and a road going north
@@ -42,7 +42,7 @@ fn t_junction_exit_toward_the_osm_waypoint() {
                 score,
                 ..GuidanceParams::default()
             });
-            let robot = RobotPose::new(-2.0, -1.0, 0.3);
+            let robot = Pose2::new(-2.0, -1.0, 0.3);
             let c = g.step(&grid, robot, osm, 0.0);
             assert_eq!(c.source, ChoiceSource::Exit, "{:?}", c.reason);
             let d = (c.waypoint[0] - want[0]).hypot(c.waypoint[1] - want[1]);
@@ -63,7 +63,7 @@ fn smoothing_averages_recent_choices() {
         smoothing_reset_m: 100.0,
         ..GuidanceParams::default()
     });
-    let robot = RobotPose::new(0.0, 0.0, 0.0);
+    let robot = Pose2::new(0.0, 0.0, 0.0);
     let a = g.step(&grid, robot, [30.0, 0.0], 0.0);
     // A move of the OSM target (below the reset distance) to the north exit blends the
     // two choices.
@@ -80,7 +80,7 @@ fn smoothing_averages_recent_choices() {
 #[test]
 fn bad_input_keeps_the_osm_waypoint() {
     let osm = [5.0, 7.0];
-    let robot = RobotPose::new(0.0, 0.0, 0.0);
+    let robot = Pose2::new(0.0, 0.0, 0.0);
     let mut g = Guidance::new(GuidanceParams::default());
 
     let empty = Grid::new(GridParams::default(), [0.0, 0.0]).unwrap();
@@ -114,7 +114,7 @@ fn bad_input_keeps_the_osm_waypoint() {
     assert_eq!((c.source, c.waypoint), (ChoiceSource::OsmFallback, osm));
     assert!(c.reason.unwrap().contains("all road"));
 
-    let c = g.step(&t_junction(), RobotPose::new(f64::NAN, 0.0, 0.0), osm, 0.3);
+    let c = g.step(&t_junction(), Pose2::new(f64::NAN, 0.0, 0.0), osm, 0.3);
     assert_eq!(c.source, ChoiceSource::OsmFallback);
 
     // Far OSM waypoint: the best exit is > 40 m from it.
@@ -127,7 +127,7 @@ fn bad_input_keeps_the_osm_waypoint() {
 #[test]
 fn tiny_road_and_degenerate_grids_keep_the_osm_waypoint() {
     let osm = [5.0, 7.0];
-    let robot = RobotPose::new(0.0, 0.0, 0.0);
+    let robot = Pose2::new(0.0, 0.0, 0.0);
     let mut g = Guidance::new(GuidanceParams::default());
     // A few road cells among obstacles: the opening erases them, nothing to follow.
     let mut tiny = Grid::new(GridParams::default(), [0.0, 0.0]).unwrap();

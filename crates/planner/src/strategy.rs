@@ -1,5 +1,6 @@
 //! The plan-following interface between the mission loop and re-planners.
 
+use alc_types::{Cov3, Pose2};
 use arcroute::{NodeIx, Route};
 use roadgraph::RoadGraph;
 
@@ -21,10 +22,10 @@ pub struct MissionState<'a> {
     pub end_node: NodeIx,
     /// Distance travelled so far, metres.
     pub travelled_m: f64,
-    /// Current pose estimate `[x_m, y_m, yaw_rad]` in the map frame.
-    pub estimate: [f64; 3],
+    /// Current pose estimate in the map frame.
+    pub estimate: Pose2,
     /// Marginal covariance of the current pose, order x, y, yaw.
-    pub covariance: [[f64; 3]; 3],
+    pub covariance: Cov3,
     /// Uncertainty measure of the current pose: D-opt = det(covariance)^(1/3).
     pub uncertainty_dopt: f64,
     /// Number of keyframes so far (the current keyframe has index `keyframes - 1`).
@@ -35,7 +36,7 @@ pub struct MissionState<'a> {
     /// (m²/m, m²/m, rad²/m), for predicting uncertainty along a detour.
     pub odometry_var_per_m: [f64; 3],
     /// Covariance of a loop-closure measurement, order x, y, yaw.
-    pub loop_closure_cov: [[f64; 3]; 3],
+    pub loop_closure_cov: Cov3,
     /// Loop-closure detection model: a revisit is recognised only within this true distance
     /// of an old keyframe, metres.
     pub loop_radius_m: f64,
@@ -55,10 +56,10 @@ pub trait SlamView: Sync {
     /// cannot be computed (unknown key, singular system).
     fn joint_marginal(&self, a: usize, b: usize) -> Option<[[f64; 6]; 6]>;
 
-    /// Current estimate `[x_m, y_m, yaw_rad]` of keyframe `key` in the map frame, or `None`
+    /// Current estimate of keyframe `key` in the map frame, or `None`
     /// when unknown. Optional (default `None`): strategies that need a keyframe's heading fall
     /// back to the road geometry when the back end does not provide it.
-    fn estimate(&self, key: usize) -> Option<[f64; 3]> {
+    fn estimate(&self, key: usize) -> Option<Pose2> {
         let _ = key;
         None
     }

@@ -8,11 +8,7 @@ use planner::{Decision, MissionState, Strategy};
 fn with_slam<'a>(f: &'a Fixture, slam: &'a AnchoredSlam) -> MissionState<'a> {
     let mut st = f.state();
     st.slam = slam;
-    st.covariance = [
-        [slam.var_current, 0.0, 0.0],
-        [0.0, slam.var_current, 0.0],
-        [0.0, 0.0, 1e-4],
-    ];
+    st.covariance = alc_types::Cov3::diag([slam.var_current, slam.var_current, 1e-4]);
     st
 }
 

@@ -62,7 +62,7 @@ pub fn pose2_to_ros(pose: &Pose2, cov: &Matrix3<f64>) -> [f64; 36] {
 /// Rotate a body-frame Pose2 covariance `[x, y, θ]` into the world frame (position
 /// perturbation `R v`, heading unchanged).
 pub fn pose2_body_to_world(pose: &Pose2, cov: &Matrix3<f64>) -> Matrix3<f64> {
-    let (s, c) = pose.theta.sin_cos();
+    let (s, c) = pose.yaw_rad.sin_cos();
     let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
     let w = j * cov * j.transpose();
     (w + w.transpose()) * 0.5

@@ -467,7 +467,7 @@ mod tests {
         bad.edges[0].information[(0, 0)] = -1.0;
         assert!(matches!(bad.validate(), Err(Error::NotPositiveDefinite(_))));
         let mut bad = g.clone();
-        bad.poses[1].x = f64::NAN;
+        bad.poses[1].x_m = f64::NAN;
         assert!(matches!(bad.validate(), Err(Error::NonFinite(_))));
         let mut bad = g.clone();
         bad.edges[0].to = 7;

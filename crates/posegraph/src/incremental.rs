@@ -613,7 +613,7 @@ mod tests {
         let again = crate::optimize(&mut g, &OptimizerParams::lm()).unwrap();
         assert!((again.final_error - summary.final_error).abs() <= 1e-5 * summary.final_error);
         for (a, b) in g.poses.iter().zip(s.estimates()) {
-            assert!((a.x - b.x).abs() < 1e-3 && (a.theta - b.theta).abs() < 1e-4);
+            assert!((a.x_m - b.x_m).abs() < 1e-3 && (a.yaw_rad - b.yaw_rad).abs() < 1e-4);
         }
         let last = s.len() - 1;
         let exact = s.marginal(last).unwrap();

@@ -48,7 +48,7 @@ pub use graph::{Between, PoseGraph, PoseGraph2, PoseGraph3, Prior};
 pub use incremental::Slam2;
 pub use io::{Dataset, Format, ReadInfo};
 pub use kernel::RobustKernel;
-pub use lie::{LieGroup, Pose2, Pose3};
+pub use lie::{LieGroup, Pose2, Pose2Ext, Pose3};
 pub use marginals::Marginals;
 pub use optimize::{optimize, optimize_with, Method, OptimizeSummary, OptimizerParams};
 

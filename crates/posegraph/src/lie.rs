@@ -54,14 +54,7 @@ pub trait LieGroup<const D: usize>: Copy + Clone + std::fmt::Debug + Send + Sync
     fn is_finite(&self) -> bool;
 }
 
-/// Wrap an angle to (-π, π] the way GTSAM's `Rot2::theta()` reports it.
-pub fn wrap_angle(a: f64) -> f64 {
-    if a > -std::f64::consts::PI && a <= std::f64::consts::PI {
-        return a;
-    }
-    let (s, c) = a.sin_cos();
-    s.atan2(c)
-}
+pub use alc_types::wrap_angle;
 
 /// `1 − cos w` without cancellation.
 fn one_minus_cos(w: f64) -> f64 {
@@ -69,106 +62,46 @@ fn one_minus_cos(w: f64) -> f64 {
     2.0 * h * h
 }
 
-/// A planar pose: position `(x, y)` in metres and heading `theta` in radians.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Pose2 {
-    /// x, metres.
-    pub x: f64,
-    /// y, metres.
-    pub y: f64,
-    /// Heading, radians, wrapped to (-π, π].
-    pub theta: f64,
-}
+pub use alc_types::Pose2;
 
-impl Default for Pose2 {
-    fn default() -> Self {
-        Self::identity_pose()
-    }
-}
-
-impl Pose2 {
-    /// A pose from x, y (metres) and heading (radians; wrapped to (-π, π]).
-    pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        Self {
-            x,
-            y,
-            theta: wrap_angle(theta),
-        }
-    }
-    /// The identity.
-    pub fn identity_pose() -> Self {
-        Self {
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-        }
-    }
+/// The nalgebra views and the named Lie-group maps of [`Pose2`] (the type itself lives in
+/// `alc_types`, which has no linear-algebra dependency).
+pub trait Pose2Ext {
     /// Translation as a vector.
-    pub fn translation(&self) -> Vector2<f64> {
-        Vector2::new(self.x, self.y)
-    }
+    fn translation(&self) -> Vector2<f64>;
     /// Rotation matrix.
-    pub fn rotation(&self) -> Matrix2<f64> {
-        let (s, c) = self.theta.sin_cos();
+    fn rotation(&self) -> Matrix2<f64>;
+    /// Exponential map (free function form of [`LieGroup::exp`]).
+    fn expmap(xi: &Vector3f) -> Self;
+    /// Logarithm map (free function form of [`LieGroup::log`]), order `[x, y, θ]`.
+    fn logmap(&self) -> Vector3f;
+}
+
+impl Pose2Ext for Pose2 {
+    fn translation(&self) -> Vector2<f64> {
+        Vector2::new(self.x_m, self.y_m)
+    }
+    fn rotation(&self) -> Matrix2<f64> {
+        let (s, c) = self.yaw_rad.sin_cos();
         Matrix2::new(c, -s, s, c)
     }
-    /// Map a point from this pose's frame to the world frame.
-    pub fn transform_from(&self, p: [f64; 2]) -> [f64; 2] {
-        let (s, c) = self.theta.sin_cos();
-        [self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1]]
-    }
-    /// Exponential map (free function form of [`LieGroup::exp`]).
-    pub fn expmap(xi: &Vector3f) -> Self {
+    fn expmap(xi: &Vector3f) -> Self {
         <Self as LieGroup<3>>::exp(xi)
     }
-    /// Logarithm map (free function form of [`LieGroup::log`]), order `[x, y, θ]`.
-    pub fn logmap(&self) -> Vector3f {
+    fn logmap(&self) -> Vector3f {
         <Self as LieGroup<3>>::log(self)
-    }
-    /// `self · other`.
-    pub fn compose(&self, other: &Self) -> Self {
-        <Self as LieGroup<3>>::compose(self, other)
-    }
-    /// Inverse pose.
-    pub fn inverse(&self) -> Self {
-        <Self as LieGroup<3>>::inverse(self)
-    }
-    /// `self⁻¹ · other`.
-    pub fn between(&self, other: &Self) -> Self {
-        <Self as LieGroup<3>>::between(self, other)
-    }
-    /// Adjoint matrix (order `[x, y, θ]`).
-    pub fn adjoint(&self) -> Matrix3<f64> {
-        <Self as LieGroup<3>>::adjoint(self)
-    }
-}
-
-impl std::ops::Mul for Pose2 {
-    type Output = Pose2;
-    fn mul(self, rhs: Pose2) -> Pose2 {
-        LieGroup::<3>::compose(&self, &rhs)
     }
 }
 
 impl LieGroup<3> for Pose2 {
     fn identity() -> Self {
-        Self::identity_pose()
+        Pose2::identity()
     }
     fn compose(&self, o: &Self) -> Self {
-        let (s, c) = self.theta.sin_cos();
-        Pose2::new(
-            self.x + c * o.x - s * o.y,
-            self.y + s * o.x + c * o.y,
-            self.theta + o.theta,
-        )
+        Pose2::compose(self, o)
     }
     fn inverse(&self) -> Self {
-        let (s, c) = self.theta.sin_cos();
-        Pose2 {
-            x: -c * self.x - s * self.y,
-            y: s * self.x - c * self.y,
-            theta: wrap_angle(-self.theta),
-        }
+        Pose2::inverse(self)
     }
     fn exp(xi: &Vector3f) -> Self {
         let w = xi[2];
@@ -181,23 +114,23 @@ impl LieGroup<3> for Pose2 {
         Pose2::new(a * xi[0] - b * xi[1], b * xi[0] + a * xi[1], w)
     }
     fn log(&self) -> Vector3f {
-        let w = self.theta;
+        let w = self.yaw_rad;
         if w.abs() < 1e-10 {
-            return Vector3f::new(self.x, self.y, w);
+            return Vector3f::new(self.x_m, self.y_m, w);
         }
         let s = w.sin();
         let a = s / w;
         let b = one_minus_cos(w) / w;
         let det = a * a + b * b;
         Vector3f::new(
-            (a * self.x + b * self.y) / det,
-            (-b * self.x + a * self.y) / det,
+            (a * self.x_m + b * self.y_m) / det,
+            (-b * self.x_m + a * self.y_m) / det,
             w,
         )
     }
     fn adjoint(&self) -> Matrix3<f64> {
-        let (s, c) = self.theta.sin_cos();
-        Matrix3::new(c, -s, self.y, s, c, -self.x, 0.0, 0.0, 1.0)
+        let (s, c) = self.yaw_rad.sin_cos();
+        Matrix3::new(c, -s, self.y_m, s, c, -self.x_m, 0.0, 0.0, 1.0)
     }
     fn right_jacobian_inv(xi: &Vector3f) -> Matrix3<f64> {
         // Jr(ξ) for SE(2), order [x, y, θ], then inverted in closed form.
@@ -240,7 +173,7 @@ impl LieGroup<3> for Pose2 {
         )
     }
     fn is_finite(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+        self.x_m.is_finite() && self.y_m.is_finite() && self.yaw_rad.is_finite()
     }
 }
 

@@ -11,7 +11,7 @@
 //! and be compared with the published global optima f*.
 
 use crate::graph::{PoseGraph, PoseGraph2, PoseGraph3};
-use crate::lie::LieGroup;
+use crate::lie::{LieGroup, Pose2Ext};
 use nalgebra::{Matrix2, Matrix3, SMatrix};
 
 /// SE-Sync weights `(τ, κ)` of a planar edge (information order x, y, θ).

@@ -78,25 +78,11 @@ fn validate(n_nodes: usize, edges: &[WeightedEdge], anchor: usize) -> Result<()>
 
 /// Number of connected components counting only edges of positive weight.
 pub fn component_count(n_nodes: usize, edges: &[WeightedEdge]) -> usize {
-    let mut parent: Vec<usize> = (0..n_nodes).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    let mut comps = n_nodes;
-    for &(u, v, w) in edges {
-        if w > 0.0 && u != v && u < n_nodes && v < n_nodes {
-            let (a, b) = (find(&mut parent, u), find(&mut parent, v));
-            if a != b {
-                parent[a] = b;
-                comps -= 1;
-            }
-        }
-    }
-    comps
+    let positive = edges
+        .iter()
+        .filter(|&&(u, v, w)| w > 0.0 && u != v)
+        .map(|&(u, v, _)| (u, v));
+    alc_types::components(n_nodes, positive).count
 }
 
 fn check_connected(n_nodes: usize, edges: &[WeightedEdge]) -> Result<()> {

@@ -384,7 +384,7 @@ impl Draw for MapPlot<'_> {
         let pts: Vec<(f64, f64)> = r
             .keyframes
             .iter()
-            .map(|k| (k.true_pose[0], k.true_pose[1]))
+            .map(|k| (k.true_pose.x_m, k.true_pose.y_m))
             .collect();
         let mut i = 0;
         let mut segs = Vec::new();
@@ -400,7 +400,7 @@ impl Draw for MapPlot<'_> {
             .draw_series(std::iter::once(PathElement::new(
                 r.final_poses
                     .iter()
-                    .map(|p| (p[0], p[1]))
+                    .map(|p| (p.x_m, p.y_m))
                     .collect::<Vec<_>>(),
                 BLACK.mix(0.35).stroke_width(1),
             )))
@@ -416,8 +416,8 @@ impl Draw for MapPlot<'_> {
                 let b = r.keyframes.get(lc.to)?;
                 Some(PathElement::new(
                     vec![
-                        (a.true_pose[0], a.true_pose[1]),
-                        (b.true_pose[0], b.true_pose[1]),
+                        (a.true_pose.x_m, a.true_pose.y_m),
+                        (b.true_pose.x_m, b.true_pose.y_m),
                     ],
                     red.stroke_width(2),
                 ))
@@ -431,7 +431,7 @@ impl Draw for MapPlot<'_> {
                 } else {
                     red.filled()
                 };
-                Some(Circle::new((b.true_pose[0], b.true_pose[1]), 3, style))
+                Some(Circle::new((b.true_pose.x_m, b.true_pose.y_m), 3, style))
             }))
             .map_err(err)?
             .label("loop closure (black = false positive)")
@@ -439,7 +439,7 @@ impl Draw for MapPlot<'_> {
         if let (Some(s), Some(e)) = (r.keyframes.first(), r.keyframes.last()) {
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
-                    (s.true_pose[0], s.true_pose[1]),
+                    (s.true_pose.x_m, s.true_pose.y_m),
                     9,
                     RGBColor(0, 150, 0).filled(),
                 )))
@@ -448,7 +448,7 @@ impl Draw for MapPlot<'_> {
                 .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RGBColor(0, 150, 0).filled()));
             chart
                 .draw_series(std::iter::once(Cross::new(
-                    (e.true_pose[0], e.true_pose[1]),
+                    (e.true_pose.x_m, e.true_pose.y_m),
                     7,
                     BLACK.stroke_width(2),
                 )))
@@ -526,10 +526,10 @@ pub fn route_map(
         }
     }
     for k in &r.keyframes {
-        add(k.true_pose[0], k.true_pose[1]);
+        add(k.true_pose.x_m, k.true_pose.y_m);
     }
     for p in &r.final_poses {
-        add(p[0], p[1]);
+        add(p.x_m, p.y_m);
     }
     if !b[0].is_finite() {
         b = [-1.0, -1.0, 1.0, 1.0];

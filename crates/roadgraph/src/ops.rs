@@ -4,53 +4,13 @@
 use crate::{polyline_length, Edge, Error, Node, NodeIx, Result, RoadGraph};
 use serde::{Deserialize, Serialize};
 
-/// Disjoint sets over `0..n` (path halving; the smaller index becomes the root, so roots are
-/// deterministic).
-#[derive(Debug, Clone)]
-pub struct UnionFind(Vec<usize>);
-
-impl UnionFind {
-    /// `n` singletons.
-    pub fn new(n: usize) -> Self {
-        Self((0..n).collect())
-    }
-    /// The root of `x`'s set.
-    pub fn find(&mut self, mut x: usize) -> usize {
-        while self.0[x] != x {
-            self.0[x] = self.0[self.0[x]];
-            x = self.0[x];
-        }
-        x
-    }
-    /// Merge the sets of `a` and `b`.
-    pub fn union(&mut self, a: usize, b: usize) {
-        let (a, b) = (self.find(a), self.find(b));
-        if a != b {
-            self.0[a.max(b)] = a.min(b);
-        }
-    }
-}
+pub use alc_types::UnionFind;
 
 /// Connected component label of every node and the number of components (isolated nodes
-/// count as components).
+/// count as components), numbered in the order of each component's smallest node.
 pub fn components(g: &RoadGraph) -> (Vec<usize>, usize) {
-    let n = g.nodes.len();
-    let mut uf = UnionFind::new(n);
-    for e in &g.edges {
-        uf.union(e.u, e.v);
-    }
-    let mut label = vec![usize::MAX; n];
-    let mut next = 0;
-    let mut out = vec![0; n];
-    for (i, o) in out.iter_mut().enumerate() {
-        let r = uf.find(i);
-        if label[r] == usize::MAX {
-            label[r] = next;
-            next += 1;
-        }
-        *o = label[r];
-    }
-    (out, next)
+    let c = alc_types::components(g.nodes.len(), g.edges.iter().map(|e| (e.u, e.v)));
+    (c.of.iter().map(|&l| l as usize).collect(), c.count)
 }
 
 /// What [`largest_component`] dropped.

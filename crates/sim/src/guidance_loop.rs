@@ -23,7 +23,7 @@ use crate::world::{World, WorldParams};
 use crate::{Error, Result};
 use guidance::exits::{nearest_pixel, path_lookahead};
 use guidance::score::wrap_angle;
-use guidance::{ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, RobotPose};
+use guidance::{ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, Pose2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -497,7 +497,7 @@ pub fn run_with_snapshots(
                         None => scan(&mut grid, &near, pose, half, p, &mut rng),
                     }
                     let osm = at(p.osm_waypoint_lookahead_m);
-                    let robot = RobotPose::new(pose[0], pose[1], pose[2]);
+                    let robot = Pose2::new(pose[0], pose[1], pose[2]);
                     let (choice, stages) = guide.step_with_stages(&grid, robot, osm, t);
                     if let Some((dir, every)) = snapshots {
                         if frames % every.max(1) == 0 {

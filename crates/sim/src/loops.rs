@@ -18,8 +18,8 @@
 //! look like outliers; the default `k = 3` accepts them up to about 6 S while still
 //! rejecting false matches tens of metres away.
 
-use crate::robot::between;
 use crate::{Error, Result};
+use alc_types::{Cov3, Pose2};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -85,13 +85,9 @@ impl LoopClosureParams {
     }
 
     /// Covariance of a loop-closure measurement (diagonal), order x, y, yaw.
-    pub fn covariance(&self) -> [[f64; 3]; 3] {
+    pub fn covariance(&self) -> Cov3 {
         let v = self.sigma_xy_m * self.sigma_xy_m;
-        [
-            [v, 0.0, 0.0],
-            [0.0, v, 0.0],
-            [0.0, 0.0, self.sigma_yaw_rad * self.sigma_yaw_rad],
-        ]
+        Cov3::diag([v, v, self.sigma_yaw_rad * self.sigma_yaw_rad])
     }
 
     /// Detection probability at true distance `d_m`.
@@ -111,8 +107,9 @@ pub struct Detection {
     pub from: usize,
     /// The current keyframe.
     pub to: usize,
-    /// Measured relative pose `T_from⁻¹ T_to`, `[x_m, y_m, yaw_rad]`.
-    pub measured: [f64; 3],
+    /// Measured relative pose `T_from⁻¹ T_to` (serialised as `[x_m, y_m, yaw_rad]`).
+    #[serde(with = "alc_types::pose::as_array")]
+    pub measured: Pose2,
     /// True distance between the two keyframes, metres.
     pub true_distance_m: f64,
     /// Whether the match is false (the places are not the same).
@@ -125,7 +122,7 @@ pub struct LoopDetector {
     params: LoopClosureParams,
     cell_m: f64,
     cells: HashMap<(i64, i64), Vec<usize>>,
-    poses: Vec<[f64; 3]>,
+    poses: Vec<Pose2>,
     last_closure: Option<usize>,
 }
 
@@ -142,10 +139,10 @@ impl LoopDetector {
         })
     }
 
-    fn cell(&self, p: [f64; 3]) -> (i64, i64) {
+    fn cell(&self, p: Pose2) -> (i64, i64) {
         (
-            (p[0] / self.cell_m).floor() as i64,
-            (p[1] / self.cell_m).floor() as i64,
+            (p.x_m / self.cell_m).floor() as i64,
+            (p.y_m / self.cell_m).floor() as i64,
         )
     }
 
@@ -153,7 +150,7 @@ impl LoopDetector {
     /// for it.
     pub fn add_and_detect<R: Rng + ?Sized>(
         &mut self,
-        pose: [f64; 3],
+        pose: Pose2,
         rng: &mut R,
     ) -> Option<Detection> {
         let k = self.poses.len();
@@ -180,7 +177,7 @@ impl LoopDetector {
                             continue;
                         }
                         let q = self.poses[j];
-                        let d = (q[0] - pose[0]).hypot(q[1] - pose[1]);
+                        let d = q.distance_m(&pose);
                         if d <= p.radius_m && best.is_none_or(|(_, bd)| d < bd) {
                             best = Some((j, d));
                         }
@@ -188,13 +185,13 @@ impl LoopDetector {
                 }
             }
         }
-        let noisy = |rel: [f64; 3], rng: &mut R| {
+        let noisy = |rel: Pose2, rng: &mut R| {
             let n: [f64; 3] = [0, 1, 2].map(|_| StandardNormal.sample(rng));
-            [
-                rel[0] + n[0] * p.sigma_xy_m,
-                rel[1] + n[1] * p.sigma_xy_m,
-                crate::robot::wrap(rel[2] + n[2] * p.sigma_yaw_rad),
-            ]
+            Pose2::new(
+                rel.x_m + n[0] * p.sigma_xy_m,
+                rel.y_m + n[1] * p.sigma_xy_m,
+                rel.yaw_rad + n[2] * p.sigma_yaw_rad,
+            )
         };
         if let Some((j, d)) = best {
             if rng.random::<f64>() < p.probability_at(d) {
@@ -202,7 +199,7 @@ impl LoopDetector {
                 return Some(Detection {
                     from: j,
                     to: k,
-                    measured: noisy(between(self.poses[j], pose), rng),
+                    measured: noisy(self.poses[j].between(&pose), rng),
                     true_distance_m: d,
                     false_positive: false,
                 });
@@ -213,14 +210,14 @@ impl LoopDetector {
             for _ in 0..8 {
                 let j = rng.random_range(0..=newest_old);
                 let q = self.poses[j];
-                let d = (q[0] - pose[0]).hypot(q[1] - pose[1]);
+                let d = q.distance_m(&pose);
                 if d > p.radius_m {
                     let r = p.radius_m * 0.5;
-                    let fake = [
-                        rng.random_range(-r..=r),
-                        rng.random_range(-r..=r),
-                        rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
-                    ];
+                    let fake = Pose2 {
+                        x_m: rng.random_range(-r..=r),
+                        y_m: rng.random_range(-r..=r),
+                        yaw_rad: rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                    };
                     self.last_closure = Some(k);
                     return Some(Detection {
                         from: j,
@@ -256,7 +253,7 @@ mod tests {
         for i in 0..=40 {
             let x = if i <= 20 { i as f64 } else { 40.0 - i as f64 };
             let yaw = if i <= 20 { 0.0 } else { std::f64::consts::PI };
-            if let Some(d) = det.add_and_detect([x, 0.0, yaw], &mut rng) {
+            if let Some(d) = det.add_and_detect(Pose2::new(x, 0.0, yaw), &mut rng) {
                 assert!(d.to - d.from >= 10 && !d.false_positive);
                 assert!(d.true_distance_m <= p.radius_m);
                 found.push(d);
@@ -267,7 +264,7 @@ mod tests {
         assert!(found.iter().all(|d| d.to > 20));
         // The measurement is near the true relative pose (a U-turn: yaw ≈ π).
         let d = found.last().unwrap();
-        assert!(d.measured[2].abs() > 3.0);
+        assert!(d.measured.yaw_rad.abs() > 3.0);
     }
 
     #[test]
@@ -291,7 +288,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut n = 0;
         for i in 0..200 {
-            if let Some(d) = det.add_and_detect([i as f64, 0.0, 0.0], &mut rng) {
+            if let Some(d) = det.add_and_detect(Pose2::new(i as f64, 0.0, 0.0), &mut rng) {
                 assert!(d.false_positive && d.true_distance_m > p.radius_m);
                 n += 1;
             }

@@ -44,17 +44,17 @@ impl Trajectory {
         !self.stamps_s.is_empty() && self.stamps_s.len() == self.positions_m.len()
     }
 
-    /// Build a planar trajectory from SE(2) poses `[x_m, y_m, yaw_rad]` (z = 0, rotation
-    /// about z) with the given stamps (seconds; pass an empty vector for none).
-    pub fn from_se2(stamps_s: Vec<f64>, poses: &[[f64; 3]]) -> Self {
+    /// Build a planar trajectory from SE(2) poses (z = 0, rotation about z) with the given
+    /// stamps (seconds; pass an empty vector for none).
+    pub fn from_se2(stamps_s: Vec<f64>, poses: &[alc_types::Pose2]) -> Self {
         let positions_m = poses
             .iter()
-            .map(|p| Vector3::new(p[0], p[1], 0.0))
+            .map(|p| Vector3::new(p.x_m, p.y_m, 0.0))
             .collect();
         let rotations = poses
             .iter()
             .map(|p| {
-                let (s, c) = p[2].sin_cos();
+                let (s, c) = p.yaw_rad.sin_cos();
                 Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
             })
             .collect();
@@ -799,8 +799,8 @@ mod tests {
 
     #[test]
     fn tum_round_trip_and_rpe_of_identical_is_zero() {
-        let poses: Vec<[f64; 3]> = (0..10)
-            .map(|i| [i as f64, (i * i) as f64 * 0.1, 0.1 * i as f64])
+        let poses: Vec<alc_types::Pose2> = (0..10)
+            .map(|i| alc_types::Pose2::new(i as f64, (i * i) as f64 * 0.1, 0.1 * i as f64))
             .collect();
         let t = Trajectory::from_se2((0..10).map(|i| i as f64).collect(), &poses);
         let text = to_tum_string(&t).unwrap();

@@ -22,10 +22,11 @@
 
 use crate::loops::{LoopClosureParams, LoopDetector};
 use crate::metrics::{self, Align, Stats, Trajectory};
-use crate::robot::{between, OdometryParams, Robot};
+use crate::robot::{OdometryParams, Robot};
 use crate::slam::{uncertainty, Slam};
 use crate::world::World;
 use crate::{Error, Result};
+use alc_types::Pose2;
 use arcroute::{NodeIx, Route};
 use planner::{Decision, MissionState, Strategy};
 use rand::SeedableRng;
@@ -111,10 +112,12 @@ pub struct KeyframeRecord {
     pub time_s: f64,
     /// Road distance driven so far, metres.
     pub travelled_m: f64,
-    /// True pose `[x_m, y_m, yaw_rad]`.
-    pub true_pose: [f64; 3],
+    /// True pose (serialised as `[x_m, y_m, yaw_rad]`).
+    #[serde(with = "alc_types::pose::as_array")]
+    pub true_pose: Pose2,
     /// Estimate of this pose when it was the current one (after any optimisation it caused).
-    pub online_pose: [f64; 3],
+    #[serde(with = "alc_types::pose::as_array")]
+    pub online_pose: Pose2,
     /// Position error of `online_pose`, metres.
     pub online_error_m: f64,
     /// Position error of the final estimate of this pose, metres.
@@ -253,7 +256,8 @@ pub struct MissionResult {
     /// Per keyframe.
     pub keyframes: Vec<KeyframeRecord>,
     /// Final estimates of all keyframes `[x_m, y_m, yaw_rad]`.
-    pub final_poses: Vec<[f64; 3]>,
+    #[serde(with = "alc_types::pose::vec_as_arrays")]
+    pub final_poses: Vec<Pose2>,
     /// Loop closures in detection order.
     pub loop_closures: Vec<LoopClosureRecord>,
     /// Plan replacements in order.
@@ -280,13 +284,13 @@ impl MissionResult {
 
     /// Ground truth as a stamped trajectory (z = 0).
     pub fn true_trajectory(&self) -> Trajectory {
-        let poses: Vec<[f64; 3]> = self.keyframes.iter().map(|k| k.true_pose).collect();
+        let poses: Vec<Pose2> = self.keyframes.iter().map(|k| k.true_pose).collect();
         Trajectory::from_se2(self.stamps(), &poses)
     }
 
     /// The online estimate (each pose as estimated when it was current).
     pub fn online_trajectory(&self) -> Trajectory {
-        let poses: Vec<[f64; 3]> = self.keyframes.iter().map(|k| k.online_pose).collect();
+        let poses: Vec<Pose2> = self.keyframes.iter().map(|k| k.online_pose).collect();
         self.with_z(Trajectory::from_se2(self.stamps(), &poses))
     }
 
@@ -386,7 +390,7 @@ pub fn run_mission_observed(
         uncertainty_trace: trace,
         terrain_multiplier: robot
             .edge()
-            .map(|e| world.noise_multiplier(e, [true_prev[0], true_prev[1]]))
+            .map(|e| world.noise_multiplier(e, true_prev.position()))
             .unwrap_or(1.0),
         edge: robot.edge(),
         z_m: 0.0,
@@ -522,12 +526,12 @@ pub fn run_mission_observed(
         let true_k = robot.true_pose(graph, world);
         let edge = robot.edge();
         let mult = edge
-            .map(|e| world.noise_multiplier(e, [true_k[0], true_k[1]]))
+            .map(|e| world.noise_multiplier(e, true_k.position()))
             .unwrap_or(1.0);
         let (meas, var) =
             config
                 .odometry
-                .measure(between(true_prev, true_k), adv.moved_m, mult, &mut rng);
+                .measure(true_prev.between(&true_k), adv.moved_m, mult, &mut rng);
         if config.odometry.z_sigma_per_sqrt_m > 0.0 {
             let n: f64 = StandardNormal.sample(&mut rng);
             z += n * config.odometry.z_sigma_per_sqrt_m * adv.moved_m.sqrt() * mult;
@@ -641,8 +645,8 @@ pub fn run_mission_observed(
     Ok(result)
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+fn dist(a: Pose2, b: Pose2) -> f64 {
+    a.distance_m(&b)
 }
 
 /// Recompute the figures of a mission from its records (evo conventions).

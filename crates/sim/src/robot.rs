@@ -1,6 +1,6 @@
 //! The simulated robot: drives its plan along the true roads and measures noisy odometry.
 //!
-//! Poses are SE(2) `[x_m, y_m, yaw_rad]` in the true (map) frame. The robot moves along the
+//! Poses are SE(2) ([`Pose2`]) in the true (map) frame. The robot moves along the
 //! OSM arc length of its plan (so keyframes are `d` metres of road apart) and its true pose is
 //! the matching point of the true road (see [`crate::world`]). Odometry between keyframes is
 //! the true relative pose plus zero-mean Gaussian noise whose variance grows linearly with the
@@ -9,6 +9,7 @@
 
 use crate::world::World;
 use crate::{Error, Result};
+use alc_types::Pose2;
 use arcroute::{NodeIx, Route, Step};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -73,15 +74,15 @@ impl OdometryParams {
     /// measurement and the diagonal of the covariance the back end is told (x, y, yaw).
     pub fn measure<R: Rng + ?Sized>(
         &self,
-        true_delta: [f64; 3],
+        true_delta: Pose2,
         dist_m: f64,
         mult: f64,
         rng: &mut R,
-    ) -> ([f64; 3], [f64; 3]) {
+    ) -> (Pose2, [f64; 3]) {
         // A floor on the distance keeps the information finite for tiny final increments.
         let d = dist_m.max(1e-3);
         let var = self.var_per_m();
-        let mut meas = true_delta;
+        let mut meas = true_delta.to_array();
         for i in 0..3 {
             let n: f64 = StandardNormal.sample(rng);
             meas[i] += n * (var[i] * d).sqrt() * mult;
@@ -93,34 +94,7 @@ impl OdometryParams {
             1.0
         };
         let cov = [0, 1, 2].map(|i| var[i] * d * told * told);
-        (meas, cov)
-    }
-}
-
-/// Relative pose `a⁻¹ ∘ b` of two SE(2) poses `[x, y, yaw]` (yaw wrapped to (−π, π]).
-pub fn between(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let (s, c) = a[2].sin_cos();
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    [c * dx + s * dy, -s * dx + c * dy, wrap(b[2] - a[2])]
-}
-
-/// Composition `a ∘ d` of two SE(2) poses.
-pub fn compose(a: [f64; 3], d: [f64; 3]) -> [f64; 3] {
-    let (s, c) = a[2].sin_cos();
-    [
-        a[0] + c * d[0] - s * d[1],
-        a[1] + s * d[0] + c * d[1],
-        wrap(a[2] + d[2]),
-    ]
-}
-
-/// Wrap an angle to (−π, π].
-pub fn wrap(a: f64) -> f64 {
-    let t = a.rem_euclid(std::f64::consts::TAU);
-    if t > std::f64::consts::PI {
-        t - std::f64::consts::TAU
-    } else {
-        t
+        (Pose2::from_array(meas), cov)
     }
 }
 
@@ -250,7 +224,7 @@ impl Robot {
     }
 
     /// The true pose of the robot.
-    pub fn true_pose(&self, graph: &RoadGraph, world: &World) -> [f64; 3] {
+    pub fn true_pose(&self, graph: &RoadGraph, world: &World) -> Pose2 {
         match self.current_step() {
             Some(st) => world.true_pose_on_edge(graph, st.edge, st.forward, self.s_m),
             None => match self.plan.steps.last() {
@@ -268,10 +242,10 @@ impl Robot {
                         .position(|e| e.u == self.plan.nodes[0] || e.v == self.plan.nodes[0])
                         .map(|e| {
                             let fwd = graph.edges[e].u == self.plan.nodes[0];
-                            world.true_pose_on_edge(graph, e, fwd, 0.0)[2]
+                            world.true_pose_on_edge(graph, e, fwd, 0.0).yaw_rad
                         })
                         .unwrap_or(0.0);
-                    [p[0], p[1], yaw]
+                    Pose2::new(p[0], p[1], yaw)
                 }
             },
         }
@@ -372,18 +346,6 @@ mod tests {
     use rand::SeedableRng;
 
     #[test]
-    fn se2_helpers_invert_each_other() {
-        let a = [1.0, 2.0, 0.7];
-        let b = [-3.0, 0.5, -2.9];
-        let d = between(a, b);
-        let b2 = compose(a, d);
-        for i in 0..3 {
-            assert!((b[i] - b2[i]).abs() < 1e-12);
-        }
-        assert!((wrap(3.5 * std::f64::consts::PI) + 0.5 * std::f64::consts::PI).abs() < 1e-12);
-    }
-
-    #[test]
     fn odometry_noise_has_the_stated_variance() {
         let p = OdometryParams {
             heading_bias_rad_per_m: 0.0,
@@ -393,7 +355,8 @@ mod tests {
         let n = 20000;
         let mut sq = [0.0; 3];
         for _ in 0..n {
-            let (m, cov) = p.measure([1.0, 0.0, 0.0], 1.0, 2.0, &mut rng);
+            let (m, cov) = p.measure(Pose2::new(1.0, 0.0, 0.0), 1.0, 2.0, &mut rng);
+            let m = m.to_array();
             sq[0] += (m[0] - 1.0).powi(2);
             sq[1] += m[1].powi(2);
             sq[2] += m[2].powi(2);

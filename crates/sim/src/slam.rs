@@ -1,13 +1,14 @@
 //! The SLAM back end in the loop: a thin wrapper over [`posegraph::incremental::Slam2`].
 //!
-//! Poses are `[x_m, y_m, yaw_rad]`; covariances are 3×3 in the order **x, y, yaw**, in the
-//! body frame of the pose (right perturbation), as [`planner::MissionState`] states.
+//! Poses are [`Pose2`]; covariances are [`Cov3`] (order **x, y, yaw**), in the body frame of
+//! the pose (right perturbation), as [`planner::MissionState`] states.
 //! Planners query it through [`planner::SlamView`].
 
 use crate::{Error, Result};
+use alc_types::{Cov3, Pose2};
 use nalgebra::Matrix3;
 use posegraph::incremental::Slam2;
-use posegraph::{Pose2, RobustKernel};
+use posegraph::RobustKernel;
 
 /// The incremental SE(2) pose graph of a mission.
 pub struct Slam {
@@ -15,36 +16,32 @@ pub struct Slam {
     optimizations: usize,
 }
 
-fn pose(p: [f64; 3]) -> Pose2 {
-    Pose2::new(p[0], p[1], p[2])
-}
-
-fn arr(p: &Pose2) -> [f64; 3] {
-    [p.x, p.y, p.theta]
-}
-
 fn diag(v: [f64; 3]) -> Matrix3<f64> {
     Matrix3::from_diagonal(&nalgebra::Vector3::new(v[0], v[1], v[2]))
 }
 
-fn mat3(m: &[[f64; 3]; 3]) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| m[i][j])
+fn mat3(m: &Cov3) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| m.rows()[i][j])
+}
+
+fn cov3(m: &Matrix3<f64>) -> Cov3 {
+    Cov3::from_rows([0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)])))
 }
 
 impl Slam {
     /// A graph with the first keyframe at `prior` with a diagonal prior covariance
     /// (variances, order x, y, yaw).
-    pub fn new(prior: [f64; 3], prior_var: [f64; 3]) -> Self {
+    pub fn new(prior: Pose2, prior_var: [f64; 3]) -> Self {
         Self {
-            inner: Slam2::new(pose(prior), diag(prior_var)),
+            inner: Slam2::new(prior, diag(prior_var)),
             optimizations: 0,
         }
     }
 
     /// Add a keyframe by an odometry increment with diagonal covariance (variances, order
     /// x, y, yaw); returns the new keyframe index.
-    pub fn add_odometry(&mut self, delta: [f64; 3], var: [f64; 3]) -> usize {
-        self.inner.add_odometry(pose(delta), diag(var))
+    pub fn add_odometry(&mut self, delta: Pose2, var: [f64; 3]) -> usize {
+        self.inner.add_odometry(delta, diag(var))
     }
 
     /// Add a loop-closure edge `from⁻¹ ∘ to = measured` (covariance order x, y, yaw), with a
@@ -53,8 +50,8 @@ impl Slam {
         &mut self,
         from: usize,
         to: usize,
-        measured: [f64; 3],
-        cov: &[[f64; 3]; 3],
+        measured: Pose2,
+        cov: &Cov3,
         cauchy: Option<f64>,
     ) -> Result<()> {
         let kernel = match cauchy {
@@ -62,7 +59,7 @@ impl Slam {
             None => RobustKernel::None,
         };
         self.inner
-            .try_add_loop_closure(from, to, pose(measured), mat3(cov), kernel)
+            .try_add_loop_closure(from, to, measured, mat3(cov), kernel)
             .map_err(|e| Error::Invalid(format!("loop closure {from} → {to}: {e}")))
     }
 
@@ -99,29 +96,28 @@ impl Slam {
     }
 
     /// Current estimate of keyframe `k`.
-    pub fn estimate(&self, k: usize) -> [f64; 3] {
-        arr(&self.inner.estimate(k))
+    pub fn estimate(&self, k: usize) -> Pose2 {
+        self.inner.estimate(k)
     }
 
     /// Current estimates of all keyframes.
-    pub fn estimates(&self) -> Vec<[f64; 3]> {
-        self.inner.estimates().iter().map(arr).collect()
+    pub fn estimates(&self) -> Vec<Pose2> {
+        self.inner.estimates().to_vec()
     }
 
     /// Marginal covariance of the newest keyframe, order x, y, yaw (propagated between
     /// optimisations, exact right after one).
-    pub fn current_covariance(&self) -> [[f64; 3]; 3] {
-        let m = self.inner.current_covariance();
-        [0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)]))
+    pub fn current_covariance(&self) -> Cov3 {
+        cov3(&self.inner.current_covariance())
     }
 
     /// Exact marginal covariance of keyframe `k`, order x, y, yaw.
-    pub fn marginal(&self, k: usize) -> Result<[[f64; 3]; 3]> {
+    pub fn marginal(&self, k: usize) -> Result<Cov3> {
         let m = self
             .inner
             .marginal(k)
             .map_err(|e| Error::Invalid(format!("marginal of keyframe {k}: {e}")))?;
-        Ok([0, 1, 2].map(|i| [0, 1, 2].map(|j| m[(i, j)])))
+        Ok(cov3(&m))
     }
 }
 
@@ -135,7 +131,7 @@ impl planner::SlamView for Slam {
 /// Uncertainty measures of a covariance (order x, y, yaw): D-opt `det(Σ)^(1/3)` and trace.
 /// The determinant comes from a Cholesky factor (`∏ Lᵢᵢ²`); a matrix that is not positive
 /// definite gives D-opt 0.
-pub fn uncertainty(cov: &[[f64; 3]; 3]) -> (f64, f64) {
+pub fn uncertainty(cov: &Cov3) -> (f64, f64) {
     let m = mat3(cov);
     let trace = m.trace();
     let dopt = match m.cholesky() {
@@ -155,9 +151,9 @@ mod tests {
 
     #[test]
     fn dopt_of_a_diagonal() {
-        let (d, t) = uncertainty(&[[1.0, 0.0, 0.0], [0.0, 8.0, 0.0], [0.0, 0.0, 27.0]]);
+        let (d, t) = uncertainty(&Cov3::diag([1.0, 8.0, 27.0]));
         assert!((d - 6.0).abs() < 1e-12);
         assert_eq!(t, 36.0);
-        assert_eq!(uncertainty(&[[0.0; 3]; 3]).0, 0.0);
+        assert_eq!(uncertainty(&Cov3::default()).0, 0.0);
     }
 }

@@ -9,6 +9,7 @@
 //! `landuse=grass`, `surface=grass`, `place=square`) and, optionally, from seeded synthetic disc regions.
 
 use crate::{Error, Result};
+use alc_types::Pose2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roadgraph::{EdgeIx, RoadGraph};
@@ -211,7 +212,7 @@ impl World {
         [p[0] + o[0], p[1] + o[1]]
     }
 
-    /// The true pose `[x_m, y_m, yaw_rad]` at distance `s_m` along edge `e` (OSM arc length,
+    /// The true pose at distance `s_m` along edge `e` (OSM arc length,
     /// from `u` when `forward`), heading along the true road in the direction of travel.
     pub fn true_pose_on_edge(
         &self,
@@ -219,7 +220,7 @@ impl World {
         e: EdgeIx,
         forward: bool,
         s_m: f64,
-    ) -> [f64; 3] {
+    ) -> Pose2 {
         let len = graph.edges[e].length_m;
         let s = s_m.clamp(0.0, len);
         let p = self.true_point(graph.point_at(e, forward, s));
@@ -233,7 +234,7 @@ impl World {
         } else {
             graph.edge_heading_at(e, forward, s)
         };
-        [p[0], p[1], yaw]
+        Pose2::new(p[0], p[1], yaw)
     }
 
     /// Whether edge `e` is hard terrain by its tags.
@@ -347,6 +348,6 @@ mod tests {
         let (a, b) = (&g.nodes[e.u], &g.nodes[e.v]);
         let want = (b.y_m - a.y_m).atan2(b.x_m - a.x_m);
         let pose = w.true_pose_on_edge(&g, 0, true, 50.0);
-        assert!((pose[2] - want).abs() < 1e-9);
+        assert!((pose.yaw_rad - want).abs() < 1e-9);
     }
 }

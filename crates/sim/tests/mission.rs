@@ -92,7 +92,7 @@ fn grid_mission_closes_loops_and_is_reproducible() {
     let n0 = &g.nodes[plan.nodes[0]];
     let p0 = a.keyframes[0].true_pose;
     assert!(
-        (p0[0] - n0.x_m).hypot(p0[1] - n0.y_m) <= WorldParams::default().osm_offset_max_m + 1e-9
+        (p0.x_m - n0.x_m).hypot(p0.y_m - n0.y_m) <= WorldParams::default().osm_offset_max_m + 1e-9
     );
     // A different seed gives a different mission.
     let c = follow(&g, &w, &plan, &cfg, 6);

@@ -7,7 +7,7 @@ use anyhow::Context;
 use guidance::exits::{hull_vertices, largest_component};
 use guidance::morph::{close, open, Rect};
 use guidance::thin::{Thinner, ThinningTable};
-use guidance::{BitImage, Grid, Guidance, GuidanceParams, RobotPose};
+use guidance::{BitImage, Grid, Guidance, GuidanceParams, Pose2};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -224,7 +224,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let mut t = 0.0;
     let frame = time_ms(reps, || {
         t += 0.1;
-        std::hint::black_box(g.step(&grid, RobotPose::new(0.0, 0.0, 1.57), [0.0, 15.0], t));
+        std::hint::black_box(g.step(&grid, Pose2::new(0.0, 0.0, 1.57), [0.0, 15.0], t));
     });
     rows.push(row(
         "whole guidance frame (grid -> waypoint)",
@@ -247,7 +247,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let mut t = 0.0;
     let tframe = time_ms(reps, || {
         t += 0.1;
-        std::hint::black_box(g.step(&tgrid, RobotPose::new(0.0, -5.0, 1.57), [3.0, 15.0], t));
+        std::hint::black_box(g.step(&tgrid, Pose2::new(0.0, -5.0, 1.57), [3.0, 15.0], t));
     });
     rows.push(row("whole frame, T junction of 7 m roads", tframe, None));
     #[derive(serde::Serialize)]

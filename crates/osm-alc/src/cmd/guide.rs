@@ -4,8 +4,8 @@
 use super::{BadInput, Output};
 use anyhow::Context;
 use guidance::{
-    BitImage, ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, Rect,
-    RobotPose, ScoreMethod, ThinningTable,
+    BitImage, ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, Pose2, Rect,
+    ScoreMethod, ThinningTable,
 };
 use std::path::PathBuf;
 
@@ -151,7 +151,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let center = [o[0] + half, o[1] + half];
     let rxy = args.robot.unwrap_or(center);
     let yaw = args.yaw_deg.to_radians();
-    let robot = RobotPose::new(rxy[0], rxy[1], yaw);
+    let robot = Pose2::new(rxy[0], rxy[1], yaw);
     let osm = args
         .osm
         .unwrap_or([rxy[0] + 15.0 * yaw.cos(), rxy[1] + 15.0 * yaw.sin()]);

@@ -220,9 +220,9 @@ pub fn expected_after_closure(
     posterior * p + prior * (1.0 - p)
 }
 
-/// Matrix3 from a row-major array.
-pub fn mat3(a: &[[f64; 3]; 3]) -> Matrix3<f64> {
-    Matrix3::from_fn(|i, j| a[i][j])
+/// Matrix3 from a covariance (order x, y, yaw).
+pub fn mat3(a: &alc_types::Cov3) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| a.rows()[i][j])
 }
 
 /// Matrix6 from a row-major array.

@@ -222,8 +222,8 @@ struct Ctx<'s, 'a> {
 
 impl<'s, 'a> Ctx<'s, 'a> {
     fn new(p: &'s ResistanceParams, state: &'s MissionState<'a>, cov_body: &Matrix3<f64>) -> Self {
-        let yaw_now = state.estimate[2];
-        let p_now = Vector2::new(state.estimate[0], state.estimate[1]);
+        let yaw_now = state.estimate.yaw_rad;
+        let p_now = Vector2::new(state.estimate.x_m, state.estimate.y_m);
         let lc = predict::mat3(&state.loop_closure_cov);
         let lc_pos = 0.5 * (lc[(0, 0)] + lc[(1, 1)]);
         let next = &state.graph.nodes[state.next_node];
@@ -263,9 +263,9 @@ impl<'s, 'a> Ctx<'s, 'a> {
         let joint = predict::mat6(&st.slam.joint_marginal(self.current_key, k)?);
         let est_k = st.slam.estimate(k);
         let yaw_k = est_k
-            .map(|e| e[2])
+            .map(|e| e.yaw_rad)
             .or_else(|| super::arrival_heading(st.graph, st.traversed, v))?;
-        let p_k = est_k.map_or(self.node_pos(v), |e| Vector2::new(e[0], e[1]));
+        let p_k = est_k.map_or(self.node_pos(v), |e| Vector2::new(e.x_m, e.y_m));
         let w = predict::joint_to_world(&joint, self.yaw_now, yaw_k);
         let s_cc = w.fixed_view::<3, 3>(0, 0).into_owned();
         let s_kk = w.fixed_view::<3, 3>(3, 3).into_owned();

@@ -198,14 +198,14 @@ impl Fixture {
             travelled_m: self.traversed.length_m,
             estimate: {
                 let n = &self.graph.nodes[*self.traversed.nodes.last().unwrap()];
-                [n.x_m, n.y_m, 0.0]
+                alc_types::Pose2::new(n.x_m, n.y_m, 0.0)
             },
-            covariance: c,
+            covariance: alc_types::Cov3::from_rows(c),
             uncertainty_dopt: det.cbrt(),
             keyframes: self.slam.keyframes,
             keyframe_at_node: &self.keyframe_at_node,
             odometry_var_per_m: [self.slam.q, self.slam.q, self.slam.v],
-            loop_closure_cov: [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 1e-4]],
+            loop_closure_cov: alc_types::Cov3::diag([0.01, 0.01, 1e-4]),
             loop_radius_m: 10.0,
             loop_detection_probability: 0.8,
             keyframe_spacing_m: 1.0,

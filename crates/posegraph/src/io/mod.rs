@@ -432,14 +432,14 @@ pub fn write_string(ds: &Dataset, format: Format) -> String {
                 Format::Toro => ("VERTEX2", "EDGE2"),
             };
             for (k, p) in g.poses.iter().enumerate() {
-                let _ = writeln!(s, "{vt} {} {} {} {}", g.ids[k], p.x, p.y, p.theta);
+                let _ = writeln!(s, "{vt} {} {} {} {}", g.ids[k], p.x_m, p.y_m, p.yaw_rad);
             }
             for e in &g.edges {
                 let z = e.measured;
                 let _ = write!(
                     s,
                     "{et} {} {} {} {} {}",
-                    g.ids[e.from], g.ids[e.to], z.x, z.y, z.theta
+                    g.ids[e.from], g.ids[e.to], z.x_m, z.y_m, z.yaw_rad
                 );
                 let m = &e.information;
                 match format {
@@ -606,7 +606,7 @@ EDGE_SE3:QUAT 0 1 1 0 0 0.1 0.2 0.3 0.9 1 0.1 0.2 0.3 0.4 0.5 2 0 0 0 0 3 0 0 0 
         assert!(info.chained);
         let Dataset::Planar(g) = &ds else { panic!() };
         let want = Pose2::new(1.0, 0.0, 0.5).compose(&Pose2::new(1.0, 0.0, 0.5));
-        assert!((g.poses[2].x - want.x).abs() < 1e-15);
+        assert!((g.poses[2].x_m - want.x_m).abs() < 1e-15);
     }
 
     #[test]
