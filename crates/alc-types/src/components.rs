@@ -135,8 +135,8 @@ mod tests {
                         }
                     }
                 }
-                for t in 0..n {
-                    prop_assert_eq!(seen[t], c.of[s] == c.of[t]);
+                for (t, &reached) in seen.iter().enumerate() {
+                    prop_assert_eq!(reached, c.of[s] == c.of[t]);
                 }
             }
             // Numbered by smallest node: the first node of each new label is in order.

@@ -33,12 +33,17 @@ pub trait Classify {
 }
 
 impl Classify for std::io::Error {
-    /// Invalid data or an invalid input argument are bad input; other I/O failures are other.
+    /// A missing or unreadable input, invalid data or an invalid argument are bad input;
+    /// other I/O failures (a full disk, a broken pipe) are other.
     fn class(&self) -> ErrorClass {
+        use std::io::ErrorKind as K;
         match self.kind() {
-            std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput => {
-                ErrorClass::BadInput
-            }
+            K::NotFound
+            | K::PermissionDenied
+            | K::InvalidData
+            | K::InvalidInput
+            | K::IsADirectory
+            | K::UnexpectedEof => ErrorClass::BadInput,
             _ => ErrorClass::Other,
         }
     }
@@ -55,7 +60,9 @@ mod tests {
         assert_eq!(ErrorClass::Other.exit_code(), 1);
         let e = std::io::Error::new(std::io::ErrorKind::InvalidData, "x");
         assert_eq!(e.class(), ErrorClass::BadInput);
-        let e = std::io::Error::new(std::io::ErrorKind::PermissionDenied, "x");
+        let e = std::io::Error::new(std::io::ErrorKind::NotFound, "x");
+        assert_eq!(e.class(), ErrorClass::BadInput);
+        let e = std::io::Error::new(std::io::ErrorKind::StorageFull, "x");
         assert_eq!(e.class(), ErrorClass::Other);
     }
 }
