@@ -205,11 +205,11 @@ fn anchor<P: LieGroup<D>, const D: usize>(
     }
 }
 
-/// CPU time of the calling thread in seconds (Linux `/proc/thread-self/schedstat`), or `None`
-/// elsewhere. Benchmarks report it next to wall time because the build machine is shared:
-/// CPU time is far less sensitive to other processes than wall time.
+/// CPU time of the calling thread in seconds (`cpu-time`'s `ThreadTime`), or `None` where
+/// the platform has no thread clock. Benchmarks report it next to wall time because CPU time
+/// is far less sensitive to other processes than wall time.
 pub fn thread_cpu_time_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
-    Some(ns * 1e-9)
+    cpu_time::ThreadTime::try_now()
+        .ok()
+        .map(|t| t.as_duration().as_secs_f64())
 }

@@ -53,29 +53,12 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Viridis colour map (9 stops, linear interpolation) for `t` in [0, 1].
+/// Viridis colour map (plotters' `ViridisRGB`) for `t` in [0, 1] (clamped; NaN gives the
+/// low end).
 pub fn viridis(t: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 9] = [
-        (68, 1, 84),
-        (71, 44, 122),
-        (59, 81, 139),
-        (44, 113, 142),
-        (33, 144, 141),
-        (39, 173, 129),
-        (92, 200, 99),
-        (170, 220, 50),
-        (253, 231, 37),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    } * 8.0;
-    let i = (t.floor() as usize).min(7);
-    let f = t - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    let mix = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * f).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    ViridisRGB.get_color(t)
 }
 
 fn colour(i: usize) -> RGBColor {

@@ -133,12 +133,9 @@ pub fn summary_text(results: &[&MissionResult]) -> String {
     out
 }
 
-/// Escape text for HTML.
+/// Escape text for HTML (and XML): `& < > " '` (quick-xml's escaper).
 pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    quick_xml::escape::escape(s).into_owned()
 }
 
 /// The summary as an HTML `<table>`.
@@ -162,7 +159,7 @@ pub fn summary_html(results: &[&MissionResult]) -> String {
 /// A detailed HTML table of one mission's figures (every statistic).
 pub fn detail_html(r: &MissionResult) -> String {
     let m = &r.metrics;
-    let stats = |name: &str, s: &sim::metrics::Stats| {
+    let stats = |name: &str, s: &trajeval::Stats| {
         format!(
             "<tr><th>{}</th><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{}</td></tr>\n",
             escape(name),

@@ -1,7 +1,6 @@
-//! Mapping-mission simulator with SLAM in the loop, and trajectory metrics as evo computes them.
+//! Mapping-mission simulator with SLAM in the loop. Trajectory metrics (evo's APE/RPE) come
+//! from the `trajeval` crate.
 //!
-//! * [`metrics`]: TUM/KITTI/EuRoC readers, evo's timestamp association, Umeyama alignment,
-//!   APE/RPE statistics (checked against evo 1.38.1 to 1e-6).
 //! * [`world`]: the true world behind a road graph (OSM geometry plus a smooth offset field,
 //!   hard-terrain regions that multiply odometry noise).
 //! * [`robot`]: a robot that drives its plan along the true roads and produces noisy SE(2)
@@ -33,6 +32,9 @@ pub enum Error {
         /// What is wrong.
         msg: String,
     },
+    /// A trajectory metric failed (see [`trajeval::Error`]).
+    #[error(transparent)]
+    Trajectory(#[from] trajeval::Error),
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
@@ -49,7 +51,6 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 pub mod guidance_loop;
 pub mod loops;
-pub mod metrics;
 pub mod mission;
 pub mod robot;
 pub mod slam;

@@ -21,7 +21,7 @@
 //! Everything random comes from the `seed` argument; the same inputs give the same result.
 
 use crate::loops::{LoopClosureParams, LoopDetector};
-use crate::metrics::{self, Align, Stats, Trajectory};
+use trajeval::{self as metrics, Align, Stats, Trajectory};
 use crate::robot::{OdometryParams, Robot};
 use crate::slam::{uncertainty, Slam};
 use crate::world::World;
@@ -654,15 +654,15 @@ pub fn compute_metrics(graph: &RoadGraph, r: &MissionResult) -> Result<MissionMe
     let truth = r.true_trajectory();
     let fin = r.final_trajectory();
     let online: Vec<f64> = r.keyframes.iter().map(|k| k.online_error_m).collect();
-    let final_ape = Stats::from_errors(&metrics::ape_errors(&truth, &fin)?);
+    let final_ape = Stats::from_errors_or_empty(&metrics::ape_errors(&truth, &fin)?);
     let final_ape_se3 = {
         let mut f = fin.clone();
         match metrics::align(&mut f, &truth, Align::Se3) {
-            Ok(_) => Some(Stats::from_errors(&metrics::ape_errors(&truth, &f)?)),
+            Ok(_) => Some(Stats::from_errors_or_empty(&metrics::ape_errors(&truth, &f)?)),
             Err(_) => None,
         }
     };
-    let rpe = Stats::from_errors(&metrics::rpe_errors(&truth, &fin, 1)?);
+    let rpe = Stats::from_errors_or_empty(&metrics::rpe_errors(&truth, &fin, 1)?);
     let n = r.keyframes.len().max(1) as f64;
     let total_len: f64 = graph.total_length_m();
     let covered: f64 = r
@@ -674,7 +674,7 @@ pub fn compute_metrics(graph: &RoadGraph, r: &MissionResult) -> Result<MissionMe
         .sum();
     let m = &r.metrics;
     Ok(MissionMetrics {
-        online_ape: Stats::from_errors(&online),
+        online_ape: Stats::from_errors_or_empty(&online),
         final_ape,
         final_ape_se3,
         rpe,

@@ -294,12 +294,12 @@ fn z_drift_option_and_trajectory_files() {
     // Our TUM files read back give the same APE as the in-memory figures.
     let dir = tempfile::tempdir().unwrap();
     let (gt, est) = (dir.path().join("gt.tum"), dir.path().join("est.tum"));
-    sim::metrics::write_tum(&gt, &r.true_trajectory()).unwrap();
-    sim::metrics::write_tum(&est, &r.final_trajectory()).unwrap();
-    let ev = sim::metrics::evaluate(
-        &sim::metrics::read_tum(&gt).unwrap(),
-        &sim::metrics::read_tum(&est).unwrap(),
-        &sim::metrics::EvalOptions::default(),
+    trajeval::write_tum(&gt, &r.true_trajectory()).unwrap();
+    trajeval::write_tum(&est, &r.final_trajectory()).unwrap();
+    let ev = trajeval::evaluate(
+        &trajeval::read_tum(&gt).unwrap(),
+        &trajeval::read_tum(&est).unwrap(),
+        &trajeval::EvalOptions::default(),
     )
     .unwrap();
     assert_eq!(ev.matched_poses, r.keyframes.len());

@@ -31,7 +31,7 @@ pub struct KittiThroughput {
     pub predict_each_points_per_s: f64,
     /// Distinct bin keys / rows over the scans (rows the forest actually walks).
     pub predict_distinct_fraction: Option<f64>,
-    /// CPU time of the standalone prediction per point (ns, all threads; `None` off Linux).
+    /// CPU time of the standalone prediction per point (ns, all threads; `None` without a process clock).
     pub predict_cpu_ns_per_point: Option<f64>,
     /// Points/s the prediction would reach on `threads` cores of its own:
     /// threads / CPU time per point.
@@ -45,8 +45,8 @@ pub struct KittiThroughput {
     pub pipeline_ms_median: f64,
     /// Worst per-scan pipeline time (ms).
     pub pipeline_ms_max: f64,
-    /// Process CPU time per scan of the pipeline (ms; all threads, from `/proc/self/stat`,
-    /// `None` off Linux). Unlike wall time it does not grow when other jobs share the cores.
+    /// Process CPU time per scan of the pipeline (ms; all threads, `None` without a
+    /// process clock). Unlike wall time it does not grow when other jobs share the cores.
     pub pipeline_cpu_ms_per_scan: Option<f64>,
     /// Scans/s the pipeline would reach with `threads` cores of its own (threads / CPU time
     /// per scan; an upper bound, the sequential parts are not spread).
@@ -179,16 +179,12 @@ pub fn kitti_throughput(
     })
 }
 
-/// CPU time of this process (user + system, all threads) in seconds, from `/proc/self/stat`
-/// (clock ticks of 10 ms); `None` where that file does not exist.
+/// CPU time of this process (user + system, all threads) in seconds (`cpu-time`'s
+/// `ProcessTime`); `None` where the platform has no process clock.
 pub fn cpu_time_s() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = f.get(11)?.parse().ok()?;
-    let stime: f64 = f.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
+    cpu_time::ProcessTime::try_now()
+        .ok()
+        .map(|t| t.as_duration().as_secs_f64())
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 
 use super::{BadInput, Output};
 use anyhow::Context;
-use sim::metrics::{self, Align, EvalOptions, Format};
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 use std::path::PathBuf;
 
 /// Arguments of `osm-alc eval`.
@@ -106,7 +106,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         align,
         t_max_diff_s: args.t_max_diff,
         t_offset_s: args.t_offset,
-        rpe_delta: args.delta,
+        rpe_delta: args.rpe.then_some(args.delta),
     };
     let evaluation = metrics::evaluate(&gt, &est, &opts).with_context(|| {
         format!(
@@ -140,11 +140,11 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             },
             table("APE", &e.ape)
         );
-        if args.rpe {
+        if let Some(rpe) = &e.rpe {
             s.push('\n');
             s.push_str(&table(
                 &format!("RPE, delta {} frame(s)", args.delta),
-                &e.rpe,
+                rpe,
             ));
         }
         s

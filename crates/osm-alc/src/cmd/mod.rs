@@ -69,6 +69,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
             || c.is::<::terrain::Error>()
             || c.is::<::guidance::Error>()
             || c.is::<::sim::Error>()
+            || c.is::<::trajeval::Error>()
     });
     if input {
         2

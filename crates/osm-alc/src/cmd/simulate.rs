@@ -126,9 +126,9 @@ pub fn global_plan(
 /// `metrics.json` of a mission into `dir`.
 pub fn write_mission_files(dir: &Path, r: &MissionResult) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    sim::metrics::write_tum(dir.join("groundtruth.tum"), &r.true_trajectory())?;
-    sim::metrics::write_tum(dir.join("online.tum"), &r.online_trajectory())?;
-    sim::metrics::write_tum(dir.join("final.tum"), &r.final_trajectory())?;
+    trajeval::write_tum(dir.join("groundtruth.tum"), &r.true_trajectory())?;
+    trajeval::write_tum(dir.join("online.tum"), &r.online_trajectory())?;
+    trajeval::write_tum(dir.join("final.tum"), &r.final_trajectory())?;
     #[derive(Serialize)]
     struct Out<'a> {
         strategy: &'a str,

@@ -3,7 +3,7 @@
 //! noisy, TUM stamps 4 ms apart). Expected figures from `evo_ape {tum,kitti} gt est [-a|-as|-s]`
 //! and `evo_rpe … --delta 1 --delta_unit f -as` (rmse, max, median).
 
-use sim::metrics::{self, Align, EvalOptions, Format};
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 use std::path::Path;
 
 fn fixture(name: &str) -> std::path::PathBuf {
@@ -43,7 +43,8 @@ fn check(fmt: Format, ext: &str, cases: &[(Align, [f64; 3])], rpe_sim3: [f64; 3]
         },
     )
     .unwrap();
-    let got = [ev.rpe.rmse, ev.rpe.max, ev.rpe.median];
+    let rpe = ev.rpe.expect("RPE asked for");
+    let got = [rpe.rmse, rpe.max, rpe.median];
     for i in 0..3 {
         assert!(
             (got[i] - rpe_sim3[i]).abs() < 1e-6,

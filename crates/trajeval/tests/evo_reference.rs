@@ -1,6 +1,6 @@
 //! Our metrics against evo 1.38.1 on every trajectory pair of `reference/evo.json`.
 
-use sim::metrics::{self, Align, EvalOptions, Format};
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 
 const TOL: f64 = 1e-6;
 
@@ -48,7 +48,7 @@ fn check(pair: &str) {
         let s = if key.starts_with("ape") {
             ev.ape
         } else {
-            ev.rpe
+            ev.rpe.expect("RPE asked for")
         };
         for (name, ours) in [
             ("rmse", s.rmse),
