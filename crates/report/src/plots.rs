@@ -57,7 +57,11 @@ pub const PALETTE: [RGBColor; 6] = [
 /// low end).
 pub fn viridis(t: f64) -> RGBColor {
     use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     ViridisRGB.get_color(t)
 }
 

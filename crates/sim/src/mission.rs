@@ -21,7 +21,6 @@
 //! Everything random comes from the `seed` argument; the same inputs give the same result.
 
 use crate::loops::{LoopClosureParams, LoopDetector};
-use trajeval::{self as metrics, Align, Stats, Trajectory};
 use crate::robot::{OdometryParams, Robot};
 use crate::slam::{uncertainty, Slam};
 use crate::world::World;
@@ -35,6 +34,7 @@ use rand_distr::{Distribution, StandardNormal};
 use roadgraph::{EdgeIx, RoadGraph};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
+use trajeval::{self as metrics, Align, Stats, Trajectory};
 
 /// Parameters of a mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -658,7 +658,9 @@ pub fn compute_metrics(graph: &RoadGraph, r: &MissionResult) -> Result<MissionMe
     let final_ape_se3 = {
         let mut f = fin.clone();
         match metrics::align(&mut f, &truth, Align::Se3) {
-            Ok(_) => Some(Stats::from_errors_or_empty(&metrics::ape_errors(&truth, &f)?)),
+            Ok(_) => Some(Stats::from_errors_or_empty(&metrics::ape_errors(
+                &truth, &f,
+            )?)),
             Err(_) => None,
         }
     };

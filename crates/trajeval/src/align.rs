@@ -103,4 +103,3 @@ pub fn align(est: &mut Trajectory, reference: &Trajectory, how: Align) -> Result
         }
     }
 }
-

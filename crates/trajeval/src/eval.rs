@@ -131,13 +131,13 @@ pub fn evaluate(
     })?;
     let rpe = match opts.rpe_delta {
         None => None,
-        Some(delta) => Some(
-            Stats::try_from_errors(&rpe_errors(&r, &e, delta)?).ok_or(Error::NoValues {
+        Some(delta) => Some(Stats::try_from_errors(&rpe_errors(&r, &e, delta)?).ok_or(
+            Error::NoValues {
                 metric: "RPE",
                 poses: r.len(),
                 delta,
-            })?,
-        ),
+            },
+        )?),
     };
     Ok(Evaluation {
         matched_poses: r.len(),
@@ -167,4 +167,3 @@ pub fn rpe(reference: &Trajectory, est: &Trajectory, how: Align, delta: usize) -
     };
     evaluate(reference, est, &opts)?.rpe.ok_or(Error::ZeroDelta)
 }
-

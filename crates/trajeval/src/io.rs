@@ -172,9 +172,7 @@ pub fn read(path: impl AsRef<Path>, format: Format) -> Result<Trajectory> {
 /// (`{:e}`-free shortest round-trip) for the pose values).
 pub fn to_tum_string(traj: &Trajectory) -> Result<String> {
     if !traj.has_stamps() {
-        return Err(Error::NoStamps {
-            what: "a TUM file",
-        });
+        return Err(Error::NoStamps { what: "a TUM file" });
     }
     let mut s = String::with_capacity(traj.len() * 96);
     s.push_str("# timestamp tx ty tz qx qy qz qw\n");
@@ -197,4 +195,3 @@ pub fn write_tum(path: impl AsRef<Path>, traj: &Trajectory) -> Result<()> {
         source,
     })
 }
-

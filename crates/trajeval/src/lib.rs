@@ -123,7 +123,9 @@ pub enum Error {
         offset_s: f64,
     },
     /// Two trajectories (or point sets) that must be equally long are not.
-    #[error("{what} needs the same number of poses in both trajectories ({reference} vs {estimate})")]
+    #[error(
+        "{what} needs the same number of poses in both trajectories ({reference} vs {estimate})"
+    )]
     LengthMismatch {
         /// The operation.
         what: &'static str,
@@ -256,13 +258,24 @@ mod tests {
     /// EuRoC input.
     #[test]
     fn zero_quaternions_are_refused_naming_the_line() {
-        let e = parse_tum(p(), "0 1 2 3 0 0 0 1
+        let e = parse_tum(
+            p(),
+            "0 1 2 3 0 0 0 1
 1 1 2 3 0 0 0 0
-").unwrap_err();
+",
+        )
+        .unwrap_err();
         assert!(matches!(e, Error::ZeroQuaternion { line: 2, .. }), "{e}");
-        assert!(e.to_string().contains("line 2") && e.to_string().contains("zero norm"), "{e}");
-        let e = parse_euroc(p(), "1000000000,1,2,3,0,0,0,0
-").unwrap_err();
+        assert!(
+            e.to_string().contains("line 2") && e.to_string().contains("zero norm"),
+            "{e}"
+        );
+        let e = parse_euroc(
+            p(),
+            "1000000000,1,2,3,0,0,0,0
+",
+        )
+        .unwrap_err();
         assert!(matches!(e, Error::ZeroQuaternion { line: 1, .. }), "{e}");
         assert_eq!(e.class(), ErrorClass::BadInput);
     }
@@ -279,12 +292,27 @@ mod tests {
         };
         let e = evaluate(&t, &t, &opts).unwrap_err();
         assert!(
-            matches!(e, Error::NoValues { metric: "RPE", poses: 3, delta: 100_000 }),
+            matches!(
+                e,
+                Error::NoValues {
+                    metric: "RPE",
+                    poses: 3,
+                    delta: 100_000
+                }
+            ),
             "{e}"
         );
         assert!(rpe(&t, &t, Align::None, 3).is_err());
         // Without an RPE request the APE alone is fine, and a delta that fits works.
-        let ev = evaluate(&t, &t, &EvalOptions { rpe_delta: None, ..opts }).unwrap();
+        let ev = evaluate(
+            &t,
+            &t,
+            &EvalOptions {
+                rpe_delta: None,
+                ..opts
+            },
+        )
+        .unwrap();
         assert_eq!(ev.rpe, None);
         assert_eq!(ev.ape.count, 3);
         assert_eq!(rpe(&t, &t, Align::None, 2).unwrap().count, 1);

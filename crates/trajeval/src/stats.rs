@@ -77,4 +77,3 @@ impl Stats {
         Self::try_from_errors(errors).unwrap_or_default()
     }
 }
-

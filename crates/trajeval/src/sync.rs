@@ -105,4 +105,3 @@ pub fn associate(
         (long_r, short_r)
     })
 }
-

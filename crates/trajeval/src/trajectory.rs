@@ -117,4 +117,3 @@ pub fn matrix_to_quat(r: &Matrix3<f64>) -> [f64; 4] {
     }
     out
 }
-

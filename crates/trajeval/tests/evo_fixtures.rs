@@ -3,8 +3,8 @@
 //! noisy, TUM stamps 4 ms apart). Expected figures from `evo_ape {tum,kitti} gt est [-a|-as|-s]`
 //! and `evo_rpe … --delta 1 --delta_unit f -as` (rmse, max, median).
 
-use trajeval::{self as metrics, Align, EvalOptions, Format};
 use std::path::Path;
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 
 fn fixture(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -3,8 +3,8 @@
 
 use super::{BadInput, Output};
 use anyhow::Context;
-use trajeval::{self as metrics, Align, EvalOptions, Format};
 use std::path::PathBuf;
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 
 /// Arguments of `osm-alc eval`.
 #[derive(clap::Args, Debug)]
@@ -142,10 +142,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         );
         if let Some(rpe) = &e.rpe {
             s.push('\n');
-            s.push_str(&table(
-                &format!("RPE, delta {} frame(s)", args.delta),
-                rpe,
-            ));
+            s.push_str(&table(&format!("RPE, delta {} frame(s)", args.delta), rpe));
         }
         s
     })
