@@ -53,29 +53,16 @@ pub const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Viridis colour map (9 stops, linear interpolation) for `t` in [0, 1].
+/// Viridis colour map (plotters' `ViridisRGB`) for `t` in [0, 1] (clamped; NaN gives the
+/// low end).
 pub fn viridis(t: f64) -> RGBColor {
-    const STOPS: [(u8, u8, u8); 9] = [
-        (68, 1, 84),
-        (71, 44, 122),
-        (59, 81, 139),
-        (44, 113, 142),
-        (33, 144, 141),
-        (39, 173, 129),
-        (92, 200, 99),
-        (170, 220, 50),
-        (253, 231, 37),
-    ];
+    use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
-    } * 8.0;
-    let i = (t.floor() as usize).min(7);
-    let f = t - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    let mix = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * f).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    };
+    ViridisRGB.get_color(t)
 }
 
 fn colour(i: usize) -> RGBColor {
@@ -384,7 +371,7 @@ impl Draw for MapPlot<'_> {
         let pts: Vec<(f64, f64)> = r
             .keyframes
             .iter()
-            .map(|k| (k.true_pose[0], k.true_pose[1]))
+            .map(|k| (k.true_pose.x_m, k.true_pose.y_m))
             .collect();
         let mut i = 0;
         let mut segs = Vec::new();
@@ -400,7 +387,7 @@ impl Draw for MapPlot<'_> {
             .draw_series(std::iter::once(PathElement::new(
                 r.final_poses
                     .iter()
-                    .map(|p| (p[0], p[1]))
+                    .map(|p| (p.x_m, p.y_m))
                     .collect::<Vec<_>>(),
                 BLACK.mix(0.35).stroke_width(1),
             )))
@@ -416,8 +403,8 @@ impl Draw for MapPlot<'_> {
                 let b = r.keyframes.get(lc.to)?;
                 Some(PathElement::new(
                     vec![
-                        (a.true_pose[0], a.true_pose[1]),
-                        (b.true_pose[0], b.true_pose[1]),
+                        (a.true_pose.x_m, a.true_pose.y_m),
+                        (b.true_pose.x_m, b.true_pose.y_m),
                     ],
                     red.stroke_width(2),
                 ))
@@ -431,7 +418,7 @@ impl Draw for MapPlot<'_> {
                 } else {
                     red.filled()
                 };
-                Some(Circle::new((b.true_pose[0], b.true_pose[1]), 3, style))
+                Some(Circle::new((b.true_pose.x_m, b.true_pose.y_m), 3, style))
             }))
             .map_err(err)?
             .label("loop closure (black = false positive)")
@@ -439,7 +426,7 @@ impl Draw for MapPlot<'_> {
         if let (Some(s), Some(e)) = (r.keyframes.first(), r.keyframes.last()) {
             chart
                 .draw_series(std::iter::once(TriangleMarker::new(
-                    (s.true_pose[0], s.true_pose[1]),
+                    (s.true_pose.x_m, s.true_pose.y_m),
                     9,
                     RGBColor(0, 150, 0).filled(),
                 )))
@@ -448,7 +435,7 @@ impl Draw for MapPlot<'_> {
                 .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RGBColor(0, 150, 0).filled()));
             chart
                 .draw_series(std::iter::once(Cross::new(
-                    (e.true_pose[0], e.true_pose[1]),
+                    (e.true_pose.x_m, e.true_pose.y_m),
                     7,
                     BLACK.stroke_width(2),
                 )))
@@ -526,10 +513,10 @@ pub fn route_map(
         }
     }
     for k in &r.keyframes {
-        add(k.true_pose[0], k.true_pose[1]);
+        add(k.true_pose.x_m, k.true_pose.y_m);
     }
     for p in &r.final_poses {
-        add(p[0], p[1]);
+        add(p.x_m, p.y_m);
     }
     if !b[0].is_finite() {
         b = [-1.0, -1.0, 1.0, 1.0];

@@ -92,7 +92,7 @@ fn grid_mission_closes_loops_and_is_reproducible() {
     let n0 = &g.nodes[plan.nodes[0]];
     let p0 = a.keyframes[0].true_pose;
     assert!(
-        (p0[0] - n0.x_m).hypot(p0[1] - n0.y_m) <= WorldParams::default().osm_offset_max_m + 1e-9
+        (p0.x_m - n0.x_m).hypot(p0.y_m - n0.y_m) <= WorldParams::default().osm_offset_max_m + 1e-9
     );
     // A different seed gives a different mission.
     let c = follow(&g, &w, &plan, &cfg, 6);
@@ -294,12 +294,12 @@ fn z_drift_option_and_trajectory_files() {
     // Our TUM files read back give the same APE as the in-memory figures.
     let dir = tempfile::tempdir().unwrap();
     let (gt, est) = (dir.path().join("gt.tum"), dir.path().join("est.tum"));
-    sim::metrics::write_tum(&gt, &r.true_trajectory()).unwrap();
-    sim::metrics::write_tum(&est, &r.final_trajectory()).unwrap();
-    let ev = sim::metrics::evaluate(
-        &sim::metrics::read_tum(&gt).unwrap(),
-        &sim::metrics::read_tum(&est).unwrap(),
-        &sim::metrics::EvalOptions::default(),
+    trajeval::write_tum(&gt, &r.true_trajectory()).unwrap();
+    trajeval::write_tum(&est, &r.final_trajectory()).unwrap();
+    let ev = trajeval::evaluate(
+        &trajeval::read_tum(&gt).unwrap(),
+        &trajeval::read_tum(&est).unwrap(),
+        &trajeval::EvalOptions::default(),
     )
     .unwrap();
     assert_eq!(ev.matched_poses, r.keyframes.len());
