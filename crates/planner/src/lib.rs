@@ -11,7 +11,12 @@
 //!   the Ω-weighted road-graph Laplacian per metre);
 //! * `resistance` — [`alc::resistance::ResistanceAlc`]: ours, scoring revisits by the predicted
 //!   drop of the current pose's marginal covariance in the actual SLAM graph, triggered by the
-//!   predicted benefit. See `docs/planner.md`.
+//!   predicted benefit. See `docs/planner.md`;
+//! * `gated` — [`alc::gated::GatedAlc`]: ours, a detour only when its predicted saving of the
+//!   mission's mean online error per extra metre passes a gate (whole-mission prediction,
+//!   loop-closure chance learned from the robot's own revisits); `gated-nogate` (the ablation:
+//!   the paper's trigger instead of the gate) and `gated-model` (closure chance from the
+//!   detector model) are its variants.
 #![warn(missing_docs)]
 
 pub mod alc;
@@ -20,7 +25,14 @@ pub mod strategy;
 pub use strategy::{Decision, FollowRoute, MissionState, ReplanRecord, SlamView, Strategy};
 
 /// Names accepted by [`make_strategy`], in the order reports show them.
-pub const STRATEGY_NAMES: &[&str] = &["none", "paper", "resistance"];
+pub const STRATEGY_NAMES: &[&str] = &[
+    "none",
+    "paper",
+    "resistance",
+    "gated",
+    "gated-nogate",
+    "gated-model",
+];
 
 /// Build a strategy by its command-line name, with its default parameters.
 pub fn make_strategy(name: &str) -> Result<Box<dyn Strategy>> {
@@ -28,10 +40,13 @@ pub fn make_strategy(name: &str) -> Result<Box<dyn Strategy>> {
         "none" => Ok(Box::new(FollowRoute)),
         "paper" => Ok(Box::new(alc::paper::PaperAlc::default())),
         "resistance" => Ok(Box::new(alc::resistance::ResistanceAlc::default())),
-        other => Err(Error::Invalid(format!(
-            "unknown strategy `{other}` (known: {})",
-            STRATEGY_NAMES.join(", ")
-        ))),
+        other => match alc::gated::by_name(other) {
+            Some(s) => Ok(Box::new(s)),
+            None => Err(Error::Invalid(format!(
+                "unknown strategy `{other}` (known: {})",
+                STRATEGY_NAMES.join(", ")
+            ))),
+        },
     }
 }
 

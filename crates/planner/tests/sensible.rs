@@ -161,5 +161,15 @@ fn paper_waits_for_its_loop_target() {
 fn unknown_strategy_name_is_an_error() {
     let e = planner::make_strategy("nope").err().expect("error");
     assert!(e.to_string().contains("paper"), "{e}");
-    assert_eq!(planner::STRATEGY_NAMES, &["none", "paper", "resistance"]);
+    assert_eq!(
+        planner::STRATEGY_NAMES,
+        &[
+            "none",
+            "paper",
+            "resistance",
+            "gated",
+            "gated-nogate",
+            "gated-model"
+        ]
+    );
 }

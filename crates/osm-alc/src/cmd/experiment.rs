@@ -397,6 +397,8 @@ pub struct Summary {
     pub pooled: Vec<Pooled>,
     /// Paired comparisons of two ALC strategies over every map × seed.
     pub paired: Vec<Paired>,
+    /// The per-map tests and the random-effects pooling (docs/results/table2.md).
+    pub decisions: Vec<super::decide::Decision>,
     /// Missions run.
     pub missions: usize,
     /// Wall time, seconds.
@@ -592,12 +594,105 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             length_change_diff_pct: Ci::of(&dl),
         });
     }
-    let md = table_markdown(&rows, &pooled, &paired, &args, &config, results.len());
+    // The decision of the analysis plan (docs/results/table2.md): per-map paired t and
+    // Wilcoxon tests, Holm over the maps, random-effects pooling.
+    let labels: Vec<String> = maps.iter().map(|m| m.spec.label.clone()).collect();
+    let red = |b: &MissionResult, r: &MissionResult| {
+        100.0 * (b.metrics.online_ape.mean - r.metrics.online_ape.mean) / b.metrics.online_ape.mean
+    };
+    let len = |b: &MissionResult, r: &MissionResult| {
+        100.0 * (r.metrics.length_m - b.metrics.length_m) / b.metrics.length_m
+    };
+    // Per map, per seed: g(k) against `none`, minus g(against) when given.
+    let series = |k: usize,
+                  against: Option<usize>,
+                  g: &dyn Fn(&MissionResult, &MissionResult) -> f64|
+     -> Vec<Vec<f64>> {
+        (0..maps.len())
+            .map(|m| {
+                seeds
+                    .iter()
+                    .map(|&s| {
+                        let b = get(m, s, 0);
+                        let x = g(b, get(m, s, k));
+                        against.map_or(x, |a| x - g(b, get(m, s, a)))
+                    })
+                    .filter(|x| x.is_finite())
+                    .collect()
+            })
+            .collect()
+    };
+    let pos = |name: &str| strategies.iter().position(|s| s == name);
+    let mut decisions = Vec::new();
+    if seeds.len() >= 2 {
+        for (k, name) in strategies.iter().enumerate().skip(1) {
+            decisions.push(super::decide::decide(
+                format!("{name} against none"),
+                "APE reduction (%)",
+                &labels,
+                &series(k, None, &red),
+            )?);
+        }
+        if let Some(p) = pos("paper") {
+            for (k, name) in strategies.iter().enumerate().skip(1) {
+                if k == p {
+                    continue;
+                }
+                decisions.push(super::decide::decide(
+                    format!("{name} − paper"),
+                    "APE reduction difference (pp)",
+                    &labels,
+                    &series(k, Some(p), &red),
+                )?);
+                decisions.push(super::decide::decide(
+                    format!("{name} − paper"),
+                    "length change difference (pp)",
+                    &labels,
+                    &series(k, Some(p), &len),
+                )?);
+            }
+        }
+        if let (Some(a), Some(b)) = (pos("gated"), pos("gated-nogate")) {
+            decisions.push(super::decide::decide(
+                "gated − gated-nogate".into(),
+                "APE reduction difference (pp)",
+                &labels,
+                &series(a, Some(b), &red),
+            )?);
+        }
+    }
+    let missions: Vec<super::decide::MissionRow> = results
+        .iter()
+        .map(|((m, seed, k), r)| super::decide::MissionRow {
+            map: maps[*m].spec.label.clone(),
+            strategy: strategies[*k].clone(),
+            seed: *seed,
+            ape_mean_m: r.metrics.online_ape.mean,
+            length_m: r.metrics.length_m,
+            avg_uncertainty_dopt: r.metrics.avg_uncertainty_dopt,
+            replans: r.metrics.replans,
+            truncated: r.metrics.truncated,
+        })
+        .collect();
+    write(
+        &args.out.join("missions.json"),
+        serde_json::to_string_pretty(&missions)?.as_bytes(),
+    )?;
+    let mut md = table_markdown(&rows, &pooled, &paired, &args, &config, results.len());
+    if !decisions.is_empty() {
+        md.push_str(
+            "
+### Decision (per-map tests, Holm, random-effects pooling)
+",
+        );
+        md.push_str(&super::decide::markdown(&decisions));
+    }
     write(&args.out.join("table2.md"), md.as_bytes())?;
     let summary = Summary {
         rows,
         pooled,
         paired,
+        decisions,
         missions: results.len(),
         elapsed_s: t0.elapsed().as_secs_f64(),
         out: args.out.clone(),

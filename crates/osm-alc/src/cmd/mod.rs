@@ -9,6 +9,7 @@ pub mod bench_plan;
 pub mod bench_replan;
 pub mod bench_route;
 pub mod bench_terrain;
+pub mod decide;
 pub mod demo;
 pub mod eval;
 pub mod experiment;

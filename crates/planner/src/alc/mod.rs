@@ -21,6 +21,10 @@
 //!   position error over a horizon, and compares it with simply following the plan (which may
 //!   close a loop by itself soon). It re-plans only when the predicted error saved outweighs
 //!   the extra distance. See `docs/planner.md`.
+//! * [`gated::GatedAlc`] (`gated`, ours): predicts the mission's mean online error over the
+//!   whole rest of the mission for the plan and for each detour, with a loop-closure chance
+//!   learned from the robot's own revisits, and detours only when the predicted saving per
+//!   extra metre passes a gate; `gated-nogate` is its ablation without the gate.
 
 /// `Default` (from the parameters' defaults) and the [`crate::Strategy`] impl shared by the
 /// re-planners: the name, the records, and a `decide` that keeps the plan on an inconsistent
@@ -53,6 +57,7 @@ macro_rules! alc_strategy {
     };
 }
 
+pub mod gated;
 pub mod paper;
 pub mod predict;
 pub mod resistance;
