@@ -440,6 +440,9 @@ struct Walker<'s, 'a> {
     old: Vec<OnceLock<Option<OldPlace>>>,
 }
 
+/// A place first reached on a walk: covariance (map frame), position and walked distance then.
+type FirstVisit = (Matrix3<f64>, Vector2<f64>, f64);
+
 /// Predicted integral of the expected position error (m·m) and length (m) of a walk.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Walk {
@@ -539,7 +542,7 @@ impl<'s, 'a> Walker<'s, 'a> {
         let mut s = 0.0;
         let mut err = 0.0;
         // Places first reached on this walk: covariance, position and distance then.
-        let mut first: Vec<Option<(Matrix3<f64>, Vector2<f64>, f64)>> = vec![None; g.nodes.len()];
+        let mut first: Vec<Option<FirstVisit>> = vec![None; g.nodes.len()];
         let legs = std::iter::once((self.state.next_node, self.to_next)).chain(
             route
                 .steps
