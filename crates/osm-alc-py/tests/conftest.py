@@ -7,6 +7,7 @@ is absent the data tests are skipped with a printed notice; with ``OSM_ALC_REQUI
 
 import json
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -33,3 +34,7 @@ def need(rel: str) -> Path:
 
 def load_json(rel: str):
     return json.loads(need(rel).read_text())
+
+
+# The OSMnx input helpers are shared with the benchmark in ../bench.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))

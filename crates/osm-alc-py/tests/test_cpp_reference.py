@@ -12,17 +12,14 @@ Two ways to get the same OSMnx graphs:
   ``MultiDiGraph`` goes straight into ``from_networkx``.
 """
 
-import bz2
 import csv
-import gzip
-import re
-import xml.etree.ElementTree as ET
 
 import networkx as nx
 import pytest
 
 import osm_alc
 from conftest import data_dir, load_json, need
+from osmnx_input import osmnx_graph
 
 
 def cpp_records():
@@ -78,56 +75,6 @@ def test_cpp_equals_networkx_reference_csv_graphs(rec):
 
 # --- the OSMnx pipeline -------------------------------------------------------------------
 
-FILTER_RE = re.compile(r'\["([^"]+)"(?:(!?~)"([^"]*)")?\]')
-
-
-def passes(tags, osmnx_filter: str) -> bool:
-    """OSMnx's Overpass way filter: `["k"]` needs the tag; `["k"!~"re"]` means the tag is
-    absent or does not match `re` anywhere; `["k"~"re"]` means it matches."""
-    for key, op, rx in FILTER_RE.findall(osmnx_filter):
-        val = tags.get(key)
-        if not op:
-            if val is None:
-                return False
-        elif op == "!~":
-            if val is not None and re.search(rx, val):
-                return False
-        elif val is None or not re.search(rx, val):
-            return False
-    return True
-
-
-def open_osm(path):
-    s = str(path)
-    if s.endswith(".bz2"):
-        return bz2.open(path, "rb")
-    if s.endswith(".gz"):
-        return gzip.open(path, "rb")
-    return open(path, "rb")
-
-
-def filtered_xml(path, osmnx_filter: str, out):
-    """Write the ways passing the filter, and their nodes, as plain OSM XML."""
-    with open_osm(path) as f:
-        root = ET.parse(f).getroot()
-    nodes = {n.get("id"): n for n in root.iter("node")}
-    keep_ways, keep_nodes = [], set()
-    for w in root.iter("way"):
-        tags = {t.get("k"): t.get("v") for t in w.iter("tag")}
-        if not passes(tags, osmnx_filter):
-            continue
-        refs = [nd.get("ref") for nd in w.iter("nd")]
-        assert all(r in nodes for r in refs), "ways with missing nodes are not handled here"
-        keep_ways.append(w)
-        keep_nodes.update(refs)
-    osm = ET.Element("osm", version="0.6")
-    for nid in keep_nodes:
-        n = nodes[nid]
-        ET.SubElement(osm, "node", id=nid, lat=n.get("lat"), lon=n.get("lon"))
-    osm.extend(keep_ways)
-    ET.ElementTree(osm).write(out, encoding="utf-8", xml_declaration=True)
-
-
 OSMNX_CASES = [
     ("graphhopper_north-bayreuth", "drive", "osm/graphhopper_north-bayreuth.osm.gz"),
     ("graphhopper_moscow", "walk", "osm/graphhopper_moscow.osm.gz"),
@@ -139,16 +86,12 @@ OSMNX_CASES = [
 
 @pytest.mark.parametrize("name,network,rel", OSMNX_CASES, ids=[f"{n}_{t}" for n, t, _ in OSMNX_CASES])
 def test_cpp_on_osmnx_graph_from_xml(name, network, rel, tmp_path):
-    import osmnx as ox
-
     graphs = load_json("reference/osm_graphs.json")
     meta = next(r for r in graphs if r["name"] == name and r["network_type"] == network)
     ref = next(r for r in load_json("reference/cpp.json")
                if r["edges_csv"].endswith(f"/{name}_{network}_edges.csv"))
     assert meta["bidirectional"] == (network == "walk")
-    xml = tmp_path / "filtered.osm"
-    filtered_xml(need(rel), meta["osmnx_filter"], xml)
-    G = ox.graph_from_xml(xml, bidirectional=meta["bidirectional"], simplify=True, retain_all=False)
+    G = osmnx_graph(need(rel), meta, tmp_path)
     assert (G.number_of_nodes(), G.number_of_edges()) == (meta["directed_nodes"], meta["directed_edges"])
     g = osm_alc.from_networkx(G)
     # from_networkx makes the MultiDiGraph undirected exactly as osmnx.convert.to_undirected.
