@@ -12,7 +12,13 @@ fuzz_target!(|data: &[u8]| {
     let text = format!("{}{}", tags[sel], String::from_utf8_lossy(rest));
     if let Ok((ds, _)) = posegraph::io::read_str(&text, "fuzz.graph") {
         let out = posegraph::io::write_string(&ds, posegraph::Format::Toro);
-        let (back, _) = posegraph::io::read_str(&out, "rewritten.graph").expect("re-read");
+        // TORO's own information layout is what the writer uses
+        let opts = posegraph::io::ReadOptions {
+            toro_info: posegraph::io::InfoOrder::Toro,
+            ..Default::default()
+        };
+        let (back, _) =
+            posegraph::io::read_str_with(&out, "rewritten.graph", &opts).expect("re-read");
         assert_eq!(back.len(), ds.len());
     }
 });

@@ -14,7 +14,7 @@ fn prof1<P: LieGroup<D>, const D: usize>(g: &PoseGraph<P, D>) {
     let mut sys = SparseSystem::new(g).unwrap();
     let setup = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    sys.linearize(g, &g.poses);
+    sys.linearize(g, &g.poses, &g.landmarks);
     let lin = t.elapsed().as_secs_f64();
     let t = Instant::now();
     sys.factorize(0.0).unwrap();

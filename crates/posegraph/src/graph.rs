@@ -3,7 +3,7 @@
 use crate::kernel::RobustKernel;
 use crate::lie::{LieGroup, Pose2, Pose3};
 use crate::{Error, Result};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, Vector2};
 use std::collections::HashMap;
 
 /// A relative-pose measurement between two poses (GTSAM's `BetweenFactor`).
@@ -36,10 +36,61 @@ pub struct Prior<P, const D: usize> {
     pub kernel: RobustKernel,
 }
 
+/// A bearing–range observation of a planar landmark from a pose (GTSAM's
+/// `BearingRangeFactor<Pose2, Point2>`).
+///
+/// Error `e = [wrap(b(X, l) − bearing), r(X, l) − range]` whitened by `sigmas`
+/// (bearing radians, range metres), with `b`, `r` the bearing and range of landmark `l` in
+/// the pose's body frame.
+#[derive(Debug, Clone, Copy)]
+pub struct BearingRange {
+    /// Index of the observing pose.
+    pub pose: usize,
+    /// Index of the landmark.
+    pub landmark: usize,
+    /// Measured bearing, radians (body frame, counter-clockwise from the x axis).
+    pub bearing_rad: f64,
+    /// Measured range, metres.
+    pub range_m: f64,
+    /// Standard deviations `[bearing_rad, range_m]`.
+    pub sigmas: [f64; 2],
+}
+
+impl BearingRange {
+    /// Residual `[bearing, range]` and the Jacobians w.r.t. the pose (2×D) and the landmark
+    /// (2×2); `None` when the group has no planar landmarks.
+    pub fn linearize<P: LieGroup<D>, const D: usize>(
+        &self,
+        x: &P,
+        l: &Vector2<f64>,
+    ) -> Option<crate::lie::BearingRangeJac<D>> {
+        let (z, jp, jl) = x.bearing_range(l)?;
+        let e = Vector2::new(
+            crate::lie::wrap_angle(z[0] - self.bearing_rad),
+            z[1] - self.range_m,
+        );
+        Some((e, jp, jl))
+    }
+
+    /// The factor error `½ ‖e‖²_Σ`.
+    pub fn error<P: LieGroup<D>, const D: usize>(&self, x: &P, l: &Vector2<f64>) -> f64 {
+        match self.linearize(x, l) {
+            Some((e, _, _)) => {
+                let wb = e[0] / self.sigmas[0];
+                let wr = e[1] / self.sigmas[1];
+                0.5 * (wb * wb + wr * wr)
+            }
+            None => f64::NAN,
+        }
+    }
+}
+
 /// A pose graph over the group `P` with `D` degrees of freedom.
 ///
 /// Poses are indexed `0..len()` in increasing order of their file ids (`ids[k]` is the id of
-/// pose `k`). `fixed[k]` poses (g2o `FIX`) are held constant by the optimiser.
+/// pose `k`). `fixed[k]` poses (g2o `FIX`) are held constant by the optimiser. Planar graphs
+/// may also hold 2-D landmarks (`landmarks`, ids `landmark_ids`, GTSAM's `L(id)` keys) seen
+/// by bearing–range factors.
 #[derive(Debug, Clone)]
 pub struct PoseGraph<P, const D: usize> {
     /// File id of each pose.
@@ -52,6 +103,12 @@ pub struct PoseGraph<P, const D: usize> {
     pub edges: Vec<Between<P, D>>,
     /// Priors.
     pub priors: Vec<Prior<P, D>>,
+    /// File id of each landmark.
+    pub landmark_ids: Vec<u64>,
+    /// Current estimate of each landmark, metres (world frame).
+    pub landmarks: Vec<Vector2<f64>>,
+    /// Bearing–range factors (pose → landmark).
+    pub bearing_ranges: Vec<BearingRange>,
 }
 
 /// A planar pose graph (tangent `[x, y, θ]`).
@@ -86,6 +143,16 @@ pub fn between_error<P: LieGroup<D>, const D: usize>(
 
 /// Check that `m` is a finite, symmetric positive-definite information matrix.
 pub fn check_information<const D: usize>(m: &SMatrix<f64, D, D>, what: &str) -> Result<()> {
+    check_symmetric(m, what)?;
+    if m.cholesky().is_none() {
+        return Err(Error::NotPositiveDefinite(format!(
+            "{what}: information matrix is not positive definite"
+        )));
+    }
+    Ok(())
+}
+
+fn check_symmetric<const D: usize>(m: &SMatrix<f64, D, D>, what: &str) -> Result<()> {
     if m.iter().any(|x| !x.is_finite()) {
         return Err(Error::NonFinite(format!(
             "{what}: information matrix has NaN/inf"
@@ -97,9 +164,25 @@ pub fn check_information<const D: usize>(m: &SMatrix<f64, D, D>, what: &str) -> 
             "{what}: information matrix is not symmetric"
         )));
     }
-    if m.cholesky().is_none() {
+    Ok(())
+}
+
+/// Check that `m` is a finite, symmetric positive **semi**-definite information matrix (a
+/// factor may leave directions unconstrained, as GTSAM allows; the system as a whole must
+/// still be positive definite, or the factorisation reports [`Error::Singular`]).
+pub fn check_information_psd<const D: usize>(m: &SMatrix<f64, D, D>, what: &str) -> Result<()> {
+    check_symmetric(m, what)?;
+    if m.cholesky().is_some() {
+        return Ok(());
+    }
+    // positive semi-definite within rounding: m + ε I positive definite
+    let eps = 1e-12 * m.amax().max(f64::MIN_POSITIVE);
+    if (m + SMatrix::<f64, D, D>::identity() * eps)
+        .cholesky()
+        .is_none()
+    {
         return Err(Error::NotPositiveDefinite(format!(
-            "{what}: information matrix is not positive definite"
+            "{what}: information matrix is not positive semi-definite"
         )));
     }
     Ok(())
@@ -120,6 +203,9 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
             fixed: Vec::new(),
             edges: Vec::new(),
             priors: Vec::new(),
+            landmark_ids: Vec::new(),
+            landmarks: Vec::new(),
+            bearing_ranges: Vec::new(),
         }
     }
 
@@ -169,6 +255,13 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
         });
     }
 
+    /// Append a landmark with the given file id; returns its index.
+    pub fn add_landmark(&mut self, id: u64, point: Vector2<f64>) -> usize {
+        self.landmark_ids.push(id);
+        self.landmarks.push(point);
+        self.landmarks.len() - 1
+    }
+
     /// Index of the pose with file id `id`.
     pub fn index_of(&self, id: u64) -> Option<usize> {
         // ids are sorted after reading; fall back to a scan otherwise
@@ -189,13 +282,27 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
     }
 
     /// Graph error `Σ ρ(‖e‖_Ω)`: without kernels GTSAM's `graph.error(values)` =
-    /// `0.5 Σ eᵀ Ω e` (priors included).
+    /// `0.5 Σ eᵀ Ω e` (priors and bearing–range factors included).
     pub fn error(&self) -> f64 {
-        self.error_at(&self.poses)
+        self.error_at(&self.poses, &self.landmarks)
     }
 
-    /// [`Self::error`] evaluated at other pose values.
-    pub fn error_at(&self, poses: &[P]) -> f64 {
+    /// [`Self::error`] evaluated at other pose and landmark values.
+    pub fn error_at(&self, poses: &[P], landmarks: &[Vector2<f64>]) -> f64 {
+        let mut s = self.between_error_at(poses);
+        for p in &self.priors {
+            let r = p.mean.between(&poses[p.key]).log();
+            s += p
+                .kernel
+                .loss((r.transpose() * p.information * r)[0].max(0.0).sqrt());
+        }
+        for f in &self.bearing_ranges {
+            s += f.error(&poses[f.pose], &landmarks[f.landmark]);
+        }
+        s
+    }
+
+    fn between_error_at(&self, poses: &[P]) -> f64 {
         let mut s = 0.0;
         for e in &self.edges {
             let r = between_error(&poses[e.from], &poses[e.to], &e.measured);
@@ -203,25 +310,17 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
                 .kernel
                 .loss((r.transpose() * e.information * r)[0].max(0.0).sqrt());
         }
-        for p in &self.priors {
-            let r = p.mean.between(&poses[p.key]).log();
-            s += p
-                .kernel
-                .loss((r.transpose() * p.information * r)[0].max(0.0).sqrt());
-        }
         s
     }
 
-    /// The error of the between factors only (no priors).
+    /// The error of the between and bearing–range factors (no priors).
     pub fn error_without_priors(&self) -> f64 {
-        let mut s = 0.0;
-        for e in &self.edges {
-            let r = between_error(&self.poses[e.from], &self.poses[e.to], &e.measured);
-            s += e
-                .kernel
-                .loss((r.transpose() * e.information * r)[0].max(0.0).sqrt());
-        }
-        s
+        let lm: f64 = self
+            .bearing_ranges
+            .iter()
+            .map(|f| f.error(&self.poses[f.pose], &self.landmarks[f.landmark]))
+            .sum();
+        self.between_error_at(&self.poses) + lm
     }
 
     /// Check indices, finiteness, information matrices and anchoring: every connected
@@ -230,10 +329,14 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
     pub fn validate(&self) -> Result<()> {
         let n = self.poses.len();
         if n == 0 {
-            return Err(Error::Invalid("pose graph has no poses".into()));
+            return Err(Error::Empty);
         }
         if self.ids.len() != n || self.fixed.len() != n {
-            return Err(Error::Invalid("ids/poses/fixed lengths differ".into()));
+            return Err(Error::SystemMismatch);
+        }
+        let nl = self.landmarks.len();
+        if self.landmark_ids.len() != nl {
+            return Err(Error::SystemMismatch);
         }
         for (k, p) in self.poses.iter().enumerate() {
             if !p.is_finite() {
@@ -251,7 +354,7 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
                 )));
             }
             if e.from == e.to {
-                return Err(Error::Invalid(format!(
+                return Err(Error::SelfLoop(format!(
                     "edge #{k} connects pose id {} to itself",
                     self.ids[e.from]
                 )));
@@ -261,7 +364,7 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
                     "edge #{k}: measurement has NaN/inf"
                 )));
             }
-            check_information(&e.information, &format!("edge #{k}"))?;
+            check_information_psd(&e.information, &format!("edge #{k}"))?;
             e.kernel.validate()?;
         }
         for (k, p) in self.priors.iter().enumerate() {
@@ -276,8 +379,37 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
             }
             check_information(&p.information, &format!("prior #{k}"))?;
         }
+        for (k, f) in self.bearing_ranges.iter().enumerate() {
+            if f.pose >= n || f.landmark >= nl {
+                return Err(Error::UnknownVertex(format!(
+                    "bearing-range factor #{k} references pose {} / landmark {} but the graph \
+                     has {n} poses and {nl} landmarks",
+                    f.pose, f.landmark
+                )));
+            }
+            if P::identity().bearing_range(&Vector2::zeros()).is_none() {
+                return Err(Error::UnsupportedFactor(format!(
+                    "bearing-range factor #{k}: landmarks are planar only"
+                )));
+            }
+            let ok = [f.bearing_rad, f.range_m].iter().all(|x| x.is_finite())
+                && f.sigmas.iter().all(|s| s.is_finite() && *s > 0.0);
+            if !ok {
+                return Err(Error::NonFinite(format!(
+                    "bearing-range factor #{k}: measurement or sigmas not finite and positive"
+                )));
+            }
+        }
+        for (k, l) in self.landmarks.iter().enumerate() {
+            if !l.iter().all(|x| x.is_finite()) {
+                return Err(Error::NonFinite(format!(
+                    "landmark id {} has NaN/inf",
+                    self.landmark_ids[k]
+                )));
+            }
+        }
         // anchoring: union-find over edges
-        let mut parent: Vec<usize> = (0..n).collect();
+        let mut parent: Vec<usize> = (0..n + nl).collect();
         fn find(p: &mut [usize], mut x: usize) -> usize {
             while p[x] != x {
                 p[x] = p[p[x]];
@@ -292,7 +424,14 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
                 parent[a] = b;
             }
         }
-        let mut anchored = vec![false; n];
+        for f in &self.bearing_ranges {
+            let a = find(&mut parent, f.pose);
+            let b = find(&mut parent, n + f.landmark);
+            if a != b {
+                parent[a] = b;
+            }
+        }
+        let mut anchored = vec![false; n + nl];
         for p in &self.priors {
             let r = find(&mut parent, p.key);
             anchored[r] = true;
@@ -303,13 +442,17 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
                 anchored[r] = true;
             }
         }
-        for k in 0..n {
+        for k in 0..n + nl {
             let r = find(&mut parent, k);
             if !anchored[r] {
+                let what = if k < n {
+                    format!("pose id {}", self.ids[k])
+                } else {
+                    format!("landmark id {}", self.landmark_ids[k - n])
+                };
                 return Err(Error::NotAnchored(format!(
-                    "pose id {} is in a part of the graph with no prior and no fixed pose \
-                     (add a prior, e.g. GTSAM's on the first pose, or a FIX line)",
-                    self.ids[k]
+                    "{what} is in a part of the graph with no prior and no fixed pose \
+                     (add a prior, e.g. GTSAM's on the first pose, or a FIX line)"
                 )));
             }
         }
@@ -349,6 +492,23 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
         for p in &mut self.priors {
             p.key = new_of_old[p.key];
         }
+        for f in &mut self.bearing_ranges {
+            f.pose = new_of_old[f.pose];
+        }
+    }
+
+    /// Add GTSAM's example prior on the first pose: mean = its current value, variances
+    /// [`LieGroup::gtsam_example_prior_variances`] (Pose2 `[1e-6, 1e-6, 1e-8]` for x, y, θ;
+    /// Pose3 `[1e-6]·3` rotation, `[1e-4]·3` translation) — the prior `gtsam_all.json` was
+    /// computed with.
+    pub fn add_gtsam_prior(&mut self) {
+        if let Some(k) = self.first_index() {
+            let info = SMatrix::<f64, D, D>::from_diagonal(
+                &P::gtsam_example_prior_variances().map(|v| 1.0 / v),
+            );
+            let mean = self.poses[k];
+            self.add_prior(k, mean, info);
+        }
     }
 
     /// Map from file id to index.
@@ -358,33 +518,6 @@ impl<P: LieGroup<D>, const D: usize> PoseGraph<P, D> {
             .enumerate()
             .map(|(k, &id)| (id, k))
             .collect()
-    }
-}
-
-impl PoseGraph2 {
-    /// Add GTSAM's example prior on the first pose (mean = its current value, variances
-    /// `[1e-6, 1e-6, 1e-8]` for x, y, θ), the prior `gtsam.json` was computed with.
-    pub fn add_gtsam_prior(&mut self) {
-        if let Some(k) = self.first_index() {
-            let info = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::new(1e6, 1e6, 1e8));
-            let mean = self.poses[k];
-            self.add_prior(k, mean, info);
-        }
-    }
-}
-
-impl PoseGraph3 {
-    /// Add GTSAM's example prior on the first pose (mean = its current value, variances
-    /// `[1e-6]·3` on rotation and `[1e-4]·3` on translation).
-    pub fn add_gtsam_prior(&mut self) {
-        if let Some(k) = self.first_index() {
-            let info =
-                SMatrix::<f64, 6, 6>::from_diagonal(&SVector::<f64, 6>::from_column_slice(&[
-                    1e6, 1e6, 1e6, 1e4, 1e4, 1e4,
-                ]));
-            let mean = self.poses[k];
-            self.add_prior(k, mean, info);
-        }
     }
 }
 

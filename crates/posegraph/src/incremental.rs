@@ -210,7 +210,7 @@ impl Slam2 {
             }
         }
         if from == to {
-            return Err(Error::Invalid(format!(
+            return Err(Error::SelfLoop(format!(
                 "loop closure from key {from} to itself"
             )));
         }
@@ -256,10 +256,12 @@ impl Slam2 {
         if let Some(c) = &cols[0] {
             self.cur_cov = symmetrize(sys.block_of(c, last));
         }
-        let mut cache = self
-            .cache
-            .lock()
-            .map_err(|_| Error::Invalid("marginal cache poisoned".into()))?;
+        let mut cache = self.cache.lock().unwrap_or_else(|poisoned| {
+            // a panic elsewhere left the cache half-updated: drop it, it is rebuilt
+            let mut c = poisoned.into_inner();
+            *c = Cache::default();
+            c
+        });
         cache.sys = Some(sys);
         cache.stamp = self.stamp;
         cache.cols.clear();
@@ -298,16 +300,18 @@ impl Slam2 {
     }
 
     fn with_cache<T>(&self, f: impl FnOnce(&mut Cache) -> Result<T>) -> Result<T> {
-        let mut cache = self
-            .cache
-            .lock()
-            .map_err(|_| Error::Invalid("marginal cache poisoned".into()))?;
+        let mut cache = self.cache.lock().unwrap_or_else(|poisoned| {
+            // a panic elsewhere left the cache half-updated: drop it, it is rebuilt
+            let mut c = poisoned.into_inner();
+            *c = Cache::default();
+            c
+        });
         if cache.stamp != self.stamp || cache.sys.is_none() {
             let mut sys = match cache.sys.take() {
                 Some(s) if s.fits(&self.graph) => s,
                 _ => SparseSystem::new(&self.graph)?,
             };
-            sys.linearize(&self.graph, &self.graph.poses);
+            sys.linearize(&self.graph, &self.graph.poses, &self.graph.landmarks);
             sys.factorize(0.0)?;
             cache.sys = Some(sys);
             cache.stamp = self.stamp;
@@ -325,10 +329,7 @@ impl Slam2 {
         if missing.is_empty() {
             return Ok(());
         }
-        let sys = cache
-            .sys
-            .as_mut()
-            .ok_or_else(|| Error::Invalid("no factor".into()))?;
+        let sys = cache.sys.as_mut().ok_or(Error::SystemMismatch)?;
         let cols = sys.covariance_columns(&missing)?;
         for (k, c) in missing.into_iter().zip(cols) {
             if let Some(c) = c {
@@ -352,10 +353,7 @@ impl Slam2 {
         self.check_key(key)?;
         self.with_cache(|c| {
             Self::ensure_cols(c, &[key])?;
-            let sys = c
-                .sys
-                .as_ref()
-                .ok_or_else(|| Error::Invalid("no factor".into()))?;
+            let sys = c.sys.as_ref().ok_or(Error::SystemMismatch)?;
             Ok(symmetrize(sys.block_of(&c.cols[&key], key)))
         })
     }
@@ -368,10 +366,7 @@ impl Slam2 {
         self.check_key(b)?;
         self.with_cache(|c| {
             Self::ensure_cols(c, &[a, b])?;
-            let sys = c
-                .sys
-                .as_ref()
-                .ok_or_else(|| Error::Invalid("no factor".into()))?;
+            let sys = c.sys.as_ref().ok_or(Error::SystemMismatch)?;
             let (ca, cb) = (&c.cols[&a], &c.cols[&b]);
             let mut m = Matrix6::<f64>::zeros();
             m.fixed_view_mut::<3, 3>(0, 0)
@@ -402,10 +397,7 @@ impl Slam2 {
         keys.extend_from_slice(others);
         self.with_cache(|c| {
             Self::ensure_cols(c, &keys)?;
-            let sys = c
-                .sys
-                .as_ref()
-                .ok_or_else(|| Error::Invalid("no factor".into()))?;
+            let sys = c.sys.as_ref().ok_or(Error::SystemMismatch)?;
             let cc = &c.cols[&current];
             Ok(others
                 .iter()

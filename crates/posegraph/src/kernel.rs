@@ -56,7 +56,7 @@ impl RobustKernel {
                 if k.is_finite() && k > 0.0 {
                     Ok(())
                 } else {
-                    Err(crate::Error::Invalid(format!(
+                    Err(crate::Error::Parameter(format!(
                         "robust kernel parameter must be finite and > 0, got {k}"
                     )))
                 }
@@ -73,7 +73,7 @@ impl RobustKernel {
         };
         let k = match &arg {
             Some(a) => Some(a.parse::<f64>().map_err(|_| {
-                crate::Error::Invalid(format!("robust kernel `{s}`: `{a}` is not a number"))
+                crate::Error::Parameter(format!("robust kernel `{s}`: `{a}` is not a number"))
             })?),
             None => None,
         };
@@ -82,7 +82,7 @@ impl RobustKernel {
             "huber" => RobustKernel::Huber(k.unwrap_or(1.345)),
             "cauchy" => RobustKernel::Cauchy(k.unwrap_or(1.0)),
             _ => {
-                return Err(crate::Error::Invalid(format!(
+                return Err(crate::Error::Parameter(format!(
                     "unknown robust kernel `{s}` (expected none, huber:K or cauchy:K)"
                 )))
             }

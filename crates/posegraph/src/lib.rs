@@ -53,12 +53,13 @@ pub use marginals::Marginals;
 pub use optimize::{optimize, optimize_with, Method, OptimizeSummary, OptimizerParams};
 
 /// Errors of this crate.
+///
+/// Input errors name the file and line (or the factor) at fault; [`Error::is_numerical`]
+/// tells numerical failures of a well-formed problem (a singular system, no convergence,
+/// divergence) from bad input.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Invalid input, with a message naming what and where.
-    #[error("{0}")]
-    Invalid(String),
     /// A malformed line in a pose-graph file.
     #[error("{file}:{line}: {msg}")]
     Parse {
@@ -72,24 +73,58 @@ pub enum Error {
     /// An edge or a FIX references a vertex that does not exist.
     #[error("unknown vertex: {0}")]
     UnknownVertex(String),
-    /// An information or covariance matrix that is not symmetric positive definite.
+    /// An information or covariance matrix that is not symmetric positive (semi-)definite.
     #[error("not positive definite: {0}")]
     NotPositiveDefinite(String),
     /// A connected part of the graph has neither a prior nor a fixed pose.
     #[error("graph not anchored: {0}")]
     NotAnchored(String),
-    /// NaN or infinity in the input or during optimisation.
+    /// NaN or infinity in the input.
     #[error("non-finite value: {0}")]
     NonFinite(String),
-    /// The normal equations are not positive definite (under-constrained or degenerate).
-    #[error("singular system: {0}")]
-    Singular(String),
-    /// Failure in the sparse linear algebra.
-    #[error("linear algebra: {0}")]
-    Linear(String),
+    /// A factor connects a variable to itself.
+    #[error("self-loop: {0}")]
+    SelfLoop(String),
+    /// The graph has no poses.
+    #[error("the pose graph has no poses")]
+    Empty,
+    /// Every pose is fixed: nothing to optimise.
+    #[error("every pose is fixed: nothing to optimise")]
+    AllFixed,
+    /// A factor type the graph's group does not support (bearing–range in 3-D).
+    #[error("unsupported factor: {0}")]
+    UnsupportedFactor(String),
+    /// An invalid robust-kernel or optimiser parameter.
+    #[error("invalid parameter: {0}")]
+    Parameter(String),
     /// A pose key that does not exist.
     #[error("unknown pose key {0}")]
     UnknownKey(usize),
+    /// A reused sparse system whose pattern does not fit the graph (a caller bug).
+    #[error("the sparse system does not fit the graph (rebuild it)")]
+    SystemMismatch,
+    /// The normal equations are not positive definite (under-constrained or degenerate):
+    /// a numerical failure.
+    #[error("singular system: {0}")]
+    Singular(String),
+    /// The optimiser did not converge within its iteration limit (only where convergence
+    /// is required, see [`OptimizeSummary::ensure_converged`]): a numerical failure.
+    #[error("no convergence after {iterations} iterations (error {error})")]
+    NoConvergence {
+        /// Iterations run.
+        iterations: usize,
+        /// Error reached.
+        error: f64,
+    },
+    /// The error became NaN or infinite during optimisation: a numerical failure.
+    #[error("diverged: {0}")]
+    Diverged(String),
+    /// Memory for the sparse factorisation could not be allocated.
+    #[error("out of memory: {0}")]
+    OutOfMemory(String),
+    /// A failure reported by faer's sparse Cholesky (other than not positive definite).
+    #[error("sparse Cholesky: {0}")]
+    Factorization(String),
     /// An I/O error on a file.
     #[error("{path}: {source}")]
     Io {
@@ -99,6 +134,17 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+}
+
+impl Error {
+    /// A numerical failure of a well-formed problem (singular system, no convergence,
+    /// divergence), as opposed to bad input: the binary exits with 3 for these.
+    pub fn is_numerical(&self) -> bool {
+        matches!(
+            self,
+            Error::Singular(_) | Error::NoConvergence { .. } | Error::Diverged(_)
+        )
+    }
 }
 
 /// Result with this crate's [`Error`].

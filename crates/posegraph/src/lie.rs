@@ -52,7 +52,26 @@ pub trait LieGroup<const D: usize>: Copy + Clone + std::fmt::Debug + Send + Sync
     }
     /// All numbers finite.
     fn is_finite(&self) -> bool;
+    /// Bearing (radians) and range (metres) of a planar landmark `point` seen from this pose,
+    /// with the Jacobians w.r.t. a right perturbation of the pose (2×D, rows bearing, range)
+    /// and w.r.t. the point (2×2): GTSAM's `Pose2::bearing` / `Pose2::range`. `None` for groups
+    /// without planar landmarks (3-D poses).
+    fn bearing_range(&self, point: &Vector2<f64>) -> Option<BearingRangeJac<D>> {
+        let _ = point;
+        None
+    }
+    /// Variances (tangent order) of the prior GTSAM's `Pose2SLAMExample_g2o.py` /
+    /// `Pose3SLAMExample_g2o.py` put on the first pose (the prior of `gtsam_all.json`).
+    fn gtsam_example_prior_variances() -> SVector<f64, D>;
+    /// A planar point from this pose's body frame to the world frame (`None` for 3-D poses).
+    fn transform_point(&self, local: &Vector2<f64>) -> Option<Vector2<f64>> {
+        let _ = local;
+        None
+    }
 }
+
+/// Bearing–range prediction `[bearing_rad, range_m]` and its Jacobians (pose, point).
+pub type BearingRangeJac<const D: usize> = (Vector2<f64>, SMatrix<f64, 2, D>, Matrix2<f64>);
 
 /// Wrap an angle to (-π, π] the way GTSAM's `Rot2::theta()` reports it.
 pub fn wrap_angle(a: f64) -> f64 {
@@ -241,6 +260,30 @@ impl LieGroup<3> for Pose2 {
     }
     fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    }
+    fn gtsam_example_prior_variances() -> Vector3f {
+        Vector3f::new(1e-6, 1e-6, 1e-8)
+    }
+    fn transform_point(&self, local: &Vector2<f64>) -> Option<Vector2<f64>> {
+        let p = self.transform_from([local.x, local.y]);
+        Some(Vector2::new(p[0], p[1]))
+    }
+    fn bearing_range(&self, point: &Vector2<f64>) -> Option<BearingRangeJac<3>> {
+        // d = Rᵀ (p − t) in the body frame; bearing = atan2(d_y, d_x), range = ‖d‖.
+        // Right perturbation (v, ω): d' ≈ d − v + ω (d_y, −d_x).
+        let rt = self.rotation().transpose();
+        let d = rt * (point - self.translation());
+        let r2 = d.norm_squared();
+        let r = r2.sqrt();
+        let z = Vector2::new(d.y.atan2(d.x), r);
+        if r < 1e-12 {
+            return Some((z, SMatrix::<f64, 2, 3>::zeros(), Matrix2::zeros()));
+        }
+        let jp = SMatrix::<f64, 2, 3>::new(d.y / r2, -d.x / r2, -1.0, -d.x / r, -d.y / r, 0.0);
+        let db = nalgebra::RowVector2::new(-d.y / r2, d.x / r2) * rt;
+        let dr = nalgebra::RowVector2::new(d.x / r, d.y / r) * rt;
+        let jl = Matrix2::new(db[0], db[1], dr[0], dr[1]);
+        Some((z, jp, jl))
     }
 }
 
@@ -446,6 +489,10 @@ impl Pose3 {
 }
 
 impl LieGroup<6> for Pose3 {
+    fn gtsam_example_prior_variances() -> Vector6f {
+        // rotation first (GTSAM's tangent order)
+        Vector6f::new(1e-6, 1e-6, 1e-6, 1e-4, 1e-4, 1e-4)
+    }
     fn identity() -> Self {
         Self {
             rot: Matrix3::identity(),
@@ -584,6 +631,39 @@ mod tests {
             let n = num_jr_inv::<Pose2, 3>(&xi);
             assert!((a - n).norm() < 1e-6, "{xi}: {a} vs {n}");
         }
+    }
+
+    #[test]
+    fn bearing_range_jacobians_match_finite_differences() {
+        let x = Pose2::new(1.0, -2.0, 0.7);
+        let p = Vector2::new(4.0, 1.5);
+        let (z, jp, jl) = x.bearing_range(&p).unwrap();
+        let h = 1e-6;
+        for k in 0..3 {
+            let mut d = Vector3f::zeros();
+            d[k] = h;
+            let a = x.retract(&d).bearing_range(&p).unwrap().0;
+            let b = x.retract(&(-d)).bearing_range(&p).unwrap().0;
+            let num = (a - b) / (2.0 * h);
+            assert!(
+                (num - jp.column(k)).norm() < 1e-6,
+                "pose col {k}: {num} vs {jp}"
+            );
+        }
+        for k in 0..2 {
+            let mut d = Vector2::zeros();
+            d[k] = h;
+            let a = x.bearing_range(&(p + d)).unwrap().0;
+            let b = x.bearing_range(&(p - d)).unwrap().0;
+            let num = (a - b) / (2.0 * h);
+            assert!(
+                (num - jl.column(k)).norm() < 1e-6,
+                "point col {k}: {num} vs {jl}"
+            );
+        }
+        let local = x.inverse().transform_from([p.x, p.y]);
+        assert!((z[0] - local[1].atan2(local[0])).abs() < 1e-12);
+        assert!(Pose3::identity().bearing_range(&p).is_none());
     }
 
     #[test]

@@ -22,7 +22,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side, Spec};
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::{DMatrix, SMatrix, SVector, Vector2};
 
 /// Where an edge writes its Hessian blocks.
 #[derive(Debug, Clone, Copy)]
@@ -42,6 +42,12 @@ enum EdgeSlot {
 pub struct SparseSystem<const D: usize> {
     /// Block variable of each pose (None for fixed poses).
     var_of_pose: Vec<Option<usize>>,
+    /// Block variable of the first landmark (landmark `l` is `first_landmark_var + l`). A
+    /// 2-D landmark occupies the first two coordinates of a D-block; the other coordinates
+    /// get a unit diagonal and a zero gradient, so their step is exactly zero.
+    first_landmark_var: usize,
+    n_landmarks: usize,
+    br_slots: Vec<EdgeSlot>,
     /// Permuted position of each block variable.
     pos_of_var: Vec<usize>,
     nvar: usize,
@@ -78,7 +84,7 @@ impl<const D: usize> std::fmt::Debug for SparseSystem<D> {
 }
 
 fn faer_err(e: impl std::fmt::Display) -> Error {
-    Error::Linear(format!("sparse Cholesky: {e}"))
+    Error::Factorization(e.to_string())
 }
 
 impl<const D: usize> SparseSystem<D> {
@@ -94,10 +100,11 @@ impl<const D: usize> SparseSystem<D> {
             }
         }
         if nvar == 0 {
-            return Err(Error::Invalid(
-                "every pose is fixed: nothing to optimise".into(),
-            ));
+            return Err(Error::AllFixed);
         }
+        let first_landmark_var = nvar;
+        let n_landmarks = graph.landmarks.len();
+        nvar += n_landmarks;
         // block adjacency (upper, unique)
         let mut pairs: Vec<(usize, usize)> = Vec::with_capacity(graph.edges.len());
         for e in &graph.edges {
@@ -105,6 +112,12 @@ impl<const D: usize> SparseSystem<D> {
                 if a != b {
                     pairs.push((a.min(b), a.max(b)));
                 }
+            }
+        }
+        for f in &graph.bearing_ranges {
+            if let Some(a) = var_of_pose[f.pose] {
+                let b = first_landmark_var + f.landmark;
+                pairs.push((a.min(b), a.max(b)));
             }
         }
         pairs.sort_unstable();
@@ -128,7 +141,7 @@ impl<const D: usize> SparseSystem<D> {
             let mut fwd = vec![0usize; nvar];
             let mut inv = vec![0usize; nvar];
             let mut mem = MemBuffer::try_new(amd::order_scratch::<usize>(nvar, ri.len()))
-                .map_err(|_| Error::Linear("out of memory for AMD".into()))?;
+                .map_err(|_| Error::OutOfMemory("AMD ordering".into()))?;
             amd::order(
                 &mut fwd,
                 &mut inv,
@@ -173,20 +186,26 @@ impl<const D: usize> SparseSystem<D> {
                 col_ptr.push(row_idx.len());
             }
         }
+        let slot_of = |va: Option<usize>, vb: Option<usize>| match (va, vb) {
+            (Some(a), Some(b)) => {
+                let (pi, pj) = (pos_of_var[a], pos_of_var[b]);
+                let (c, r) = (pi.min(pj), pi.max(pj));
+                let slot = below[c].binary_search(&r).unwrap_or(0);
+                EdgeSlot::Both { pi, pj, slot }
+            }
+            (Some(a), None) => EdgeSlot::From { pi: pos_of_var[a] },
+            (None, Some(b)) => EdgeSlot::To { pj: pos_of_var[b] },
+            (None, None) => EdgeSlot::None,
+        };
         let edge_slots = graph
             .edges
             .iter()
-            .map(|e| match (var_of_pose[e.from], var_of_pose[e.to]) {
-                (Some(a), Some(b)) => {
-                    let (pi, pj) = (pos_of_var[a], pos_of_var[b]);
-                    let (c, r) = (pi.min(pj), pi.max(pj));
-                    let slot = below[c].binary_search(&r).unwrap_or(0);
-                    EdgeSlot::Both { pi, pj, slot }
-                }
-                (Some(a), None) => EdgeSlot::From { pi: pos_of_var[a] },
-                (None, Some(b)) => EdgeSlot::To { pj: pos_of_var[b] },
-                (None, None) => EdgeSlot::None,
-            })
+            .map(|e| slot_of(var_of_pose[e.from], var_of_pose[e.to]))
+            .collect();
+        let br_slots = graph
+            .bearing_ranges
+            .iter()
+            .map(|f| slot_of(var_of_pose[f.pose], Some(first_landmark_var + f.landmark)))
             .collect();
         // faer's symbolic analysis with the identity ordering reads the pattern as the upper
         // triangle whatever `side` says; hand it the transpose of our lower pattern.
@@ -209,12 +228,15 @@ impl<const D: usize> SparseSystem<D> {
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Spec::default()),
             symbolic.solve_in_place_scratch::<f64>(2 * D, Par::Seq),
         ]);
-        let factor_mem =
-            MemBuffer::try_new(req).map_err(|_| Error::Linear("out of memory".into()))?;
+        let factor_mem = MemBuffer::try_new(req)
+            .map_err(|_| Error::OutOfMemory("sparse Cholesky workspace".into()))?;
         let nnz = row_idx.len();
         let len_l = symbolic.len_val();
         Ok(Self {
             var_of_pose,
+            first_landmark_var,
+            n_landmarks,
+            br_slots,
             pos_of_var,
             nvar,
             col_ptr,
@@ -239,6 +261,8 @@ impl<const D: usize> SparseSystem<D> {
         self.var_of_pose.len() == graph.len()
             && self.n_edges == graph.edges.len()
             && self.n_priors == graph.priors.len()
+            && self.n_landmarks == graph.landmarks.len()
+            && self.br_slots.len() == graph.bearing_ranges.len()
             && graph
                 .fixed
                 .iter()
@@ -285,9 +309,55 @@ impl<const D: usize> SparseSystem<D> {
         }
     }
 
-    /// Assemble `H = Σ w Jᵀ Ω J` and `−g = −Σ w Jᵀ Ω e` at `poses`; returns the graph error
-    /// at `poses` (same value as [`PoseGraph::error_at`]).
-    pub fn linearize<P: LieGroup<D>>(&mut self, graph: &PoseGraph<P, D>, poses: &[P]) -> f64 {
+    /// Add one binary factor's `Jᵀ Ω J` blocks and `−Jᵀ Ω r` (Ω already weighted).
+    #[inline]
+    fn add_binary(
+        &mut self,
+        slot: EdgeSlot,
+        ji: &SMatrix<f64, D, D>,
+        jj: &SMatrix<f64, D, D>,
+        om: &SMatrix<f64, D, D>,
+        om_r: &SVector<f64, D>,
+    ) {
+        match slot {
+            EdgeSlot::Both { pi, pj, slot } => {
+                let jio = ji.transpose() * om;
+                let jjo = jj.transpose() * om;
+                let hii = jio * ji;
+                let hjj = jjo * jj;
+                let hij = jio * jj;
+                self.add_diag(pi, &hii);
+                self.add_diag(pj, &hjj);
+                if pi < pj {
+                    self.add_block(pi, slot, &hij.transpose());
+                } else {
+                    self.add_block(pj, slot, &hij);
+                }
+                self.add_rhs(pi, &(ji.transpose() * om_r));
+                self.add_rhs(pj, &(jj.transpose() * om_r));
+            }
+            EdgeSlot::From { pi } => {
+                let hii = ji.transpose() * om * ji;
+                self.add_diag(pi, &hii);
+                self.add_rhs(pi, &(ji.transpose() * om_r));
+            }
+            EdgeSlot::To { pj } => {
+                let hjj = jj.transpose() * om * jj;
+                self.add_diag(pj, &hjj);
+                self.add_rhs(pj, &(jj.transpose() * om_r));
+            }
+            EdgeSlot::None => {}
+        }
+    }
+
+    /// Assemble `H = Σ w Jᵀ Ω J` and `−g = −Σ w Jᵀ Ω e` at `poses` and `landmarks`; returns
+    /// the graph error there (same value as [`PoseGraph::error_at`]).
+    pub fn linearize<P: LieGroup<D>>(
+        &mut self,
+        graph: &PoseGraph<P, D>,
+        poses: &[P],
+        landmarks: &[Vector2<f64>],
+    ) -> f64 {
         self.values.iter_mut().for_each(|v| *v = 0.0);
         self.rhs.iter_mut().for_each(|v| *v = 0.0);
         self.factored = false;
@@ -302,35 +372,30 @@ impl<const D: usize> SparseSystem<D> {
             let w = e.kernel.weight(chi);
             let om = e.information * w;
             let om_r = om_r * w;
-            match self.edge_slots[k] {
-                EdgeSlot::Both { pi, pj, slot } => {
-                    let jio = ji.transpose() * om;
-                    let jjo = jj.transpose() * om;
-                    let hii = jio * ji;
-                    let hjj = jjo * jj;
-                    let hij = jio * jj;
-                    self.add_diag(pi, &hii);
-                    self.add_diag(pj, &hjj);
-                    if pi < pj {
-                        self.add_block(pi, slot, &hij.transpose());
-                    } else {
-                        self.add_block(pj, slot, &hij);
-                    }
-                    self.add_rhs(pi, &(ji.transpose() * om_r));
-                    self.add_rhs(pj, &(jj.transpose() * om_r));
+            self.add_binary(self.edge_slots[k], &ji, &jj, &om, &om_r);
+        }
+        for (k, f) in graph.bearing_ranges.iter().enumerate() {
+            let Some((r2, jp2, jl2)) = f.linearize(&poses[f.pose], &landmarks[f.landmark]) else {
+                continue;
+            };
+            // pad to D: rows 2.. and landmark columns 2.. are zero
+            let mut r = SVector::<f64, D>::zeros();
+            let mut ji = SMatrix::<f64, D, D>::zeros();
+            let mut jj = SMatrix::<f64, D, D>::zeros();
+            let mut om = SMatrix::<f64, D, D>::zeros();
+            for a in 0..2 {
+                r[a] = r2[a];
+                om[(a, a)] = 1.0 / (f.sigmas[a] * f.sigmas[a]);
+                for c in 0..D {
+                    ji[(a, c)] = jp2[(a, c)];
                 }
-                EdgeSlot::From { pi } => {
-                    let hii = ji.transpose() * om * ji;
-                    self.add_diag(pi, &hii);
-                    self.add_rhs(pi, &(ji.transpose() * om_r));
+                for c in 0..2 {
+                    jj[(a, c)] = jl2[(a, c)];
                 }
-                EdgeSlot::To { pj } => {
-                    let hjj = jj.transpose() * om * jj;
-                    self.add_diag(pj, &hjj);
-                    self.add_rhs(pj, &(jj.transpose() * om_r));
-                }
-                EdgeSlot::None => {}
             }
+            let om_r = om * r;
+            err += 0.5 * r.dot(&om_r);
+            self.add_binary(self.br_slots[k], &ji, &jj, &om, &om_r);
         }
         for p in &graph.priors {
             let r = p.mean.between(&poses[p.key]).log();
@@ -343,6 +408,14 @@ impl<const D: usize> SparseSystem<D> {
                 // GTSAM's PriorFactor uses an identity Jacobian.
                 self.add_diag(pos, &(p.information * w));
                 self.add_rhs(pos, &(om_r * w));
+            }
+        }
+        // unused coordinates of landmark blocks: unit diagonal, zero gradient
+        for l in 0..self.n_landmarks {
+            let pos = self.pos_of_var[self.first_landmark_var + l];
+            for k in 2..D {
+                let d = self.col_ptr[pos * D + k];
+                self.values[d] += 1.0;
             }
         }
         err
@@ -392,8 +465,8 @@ impl<const D: usize> SparseSystem<D> {
 
     fn solve_in_place(&mut self, mut rhs: MatMut<'_, f64>) -> Result<()> {
         if !self.factored {
-            return Err(Error::Linear(
-                "solve before a successful factorisation".into(),
+            return Err(Error::Singular(
+                "no valid factor to solve with (the last factorisation failed)".into(),
             ));
         }
         let llt = LltRef::new(&self.symbolic, &self.l_values);
@@ -408,7 +481,7 @@ impl<const D: usize> SparseSystem<D> {
         } else {
             let mut mem =
                 MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(k, Par::Seq))
-                    .map_err(|_| Error::Linear("out of memory".into()))?;
+                    .map_err(|_| Error::OutOfMemory("sparse Cholesky workspace".into()))?;
             llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, MemStack::new(&mut mem));
         }
         Ok(())
@@ -416,7 +489,11 @@ impl<const D: usize> SparseSystem<D> {
 
     /// Solve for the step `δ` (per pose, tangent order; zero for fixed poses) and return the
     /// predicted decrease of the undamped quadratic model, `−(gᵀδ + ½ δᵀHδ)`.
-    pub fn solve_step(&mut self, steps: &mut Vec<nalgebra::SVector<f64, D>>) -> Result<f64> {
+    pub fn solve_step(
+        &mut self,
+        steps: &mut Vec<nalgebra::SVector<f64, D>>,
+        landmark_steps: &mut Vec<Vector2<f64>>,
+    ) -> Result<f64> {
         let ns = self.dim();
         let mut x = faer::Mat::<f64>::zeros(ns, 1);
         for i in 0..ns {
@@ -440,6 +517,11 @@ impl<const D: usize> SparseSystem<D> {
                     steps[k][r] = x[(p * D + r, 0)];
                 }
             }
+        }
+        landmark_steps.clear();
+        for l in 0..self.n_landmarks {
+            let p = self.pos_of_var[self.first_landmark_var + l];
+            landmark_steps.push(Vector2::new(x[(p * D, 0)], x[(p * D + 1, 0)]));
         }
         Ok(bd - 0.5 * dhd)
     }
@@ -595,7 +677,7 @@ mod tests {
                 );
             }
             let mut sys = SparseSystem::new(&g).unwrap();
-            sys.linearize(&g, &g.poses);
+            sys.linearize(&g, &g.poses, &g.landmarks);
             sys.factorize(0.0)
                 .unwrap_or_else(|e| panic!("n = {n}: {e}"));
             let m = sys.marginal(n - 1).unwrap();

@@ -40,7 +40,7 @@ impl<const D: usize> Marginals<D> {
         }
         // reuse the optimiser's factor at the solution when it left one
         if !sys.has_solution_factor() {
-            sys.linearize(graph, &graph.poses);
+            sys.linearize(graph, &graph.poses, &graph.landmarks);
             sys.factorize(0.0)?;
         }
         Ok(Self {

@@ -4,7 +4,7 @@ use crate::graph::PoseGraph;
 use crate::lie::LieGroup;
 use crate::linear::SparseSystem;
 use crate::{Error, Result};
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector2};
 use std::time::Instant;
 
 /// Which nonlinear least-squares method to run.
@@ -94,6 +94,21 @@ pub struct OptimizeSummary {
     pub time_s: f64,
 }
 
+impl OptimizeSummary {
+    /// [`Error::NoConvergence`] when the iteration limit stopped the optimiser before a
+    /// stopping rule on the error decrease fired.
+    pub fn ensure_converged(&self) -> Result<&Self> {
+        if self.converged {
+            Ok(self)
+        } else {
+            Err(Error::NoConvergence {
+                iterations: self.iterations,
+                error: self.final_error,
+            })
+        }
+    }
+}
+
 /// GTSAM's `checkConvergence`.
 fn converged(p: &OptimizerParams, old: f64, new: f64) -> bool {
     if new <= p.error_tol {
@@ -124,15 +139,17 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
 ) -> Result<OptimizeSummary> {
     let t0 = Instant::now();
     if !sys.fits(graph) {
-        return Err(Error::Invalid(
-            "sparse system does not fit the graph (rebuild it)".into(),
-        ));
+        return Err(Error::SystemMismatch);
     }
     let mut steps: Vec<SVector<f64, D>> = Vec::new();
+    let mut lsteps: Vec<Vector2<f64>> = Vec::new();
     let mut trial: Vec<P> = graph.poses.clone();
+    let mut ltrial: Vec<Vector2<f64>> = graph.landmarks.clone();
     let initial_error = graph.error();
     if !initial_error.is_finite() {
-        return Err(Error::NonFinite("initial error is not finite".into()));
+        return Err(Error::NonFinite(
+            "the error at the initial values is not finite".into(),
+        ));
     }
     let mut err = initial_error;
     let mut iterations = 0;
@@ -140,24 +157,29 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
     let mut lambda = params.lambda_initial;
     let mut conv = err <= params.error_tol;
     while !conv && iterations < params.max_iterations {
-        let e0 = sys.linearize(graph, &graph.poses);
+        let e0 = sys.linearize(graph, &graph.poses, &graph.landmarks);
         debug_assert!((e0 - err).abs() <= 1e-9 * err.abs().max(1.0));
         match params.method {
             Method::GaussNewton => {
                 sys.factorize(0.0)?;
-                sys.solve_step(&mut steps)?;
+                sys.solve_step(&mut steps, &mut lsteps)?;
                 solves += 1;
                 for (k, p) in graph.poses.iter_mut().enumerate() {
                     if !graph.fixed[k] {
                         *p = p.retract(&steps[k]);
                     }
                 }
+                for (l, d) in graph.landmarks.iter_mut().zip(&lsteps) {
+                    *l += d;
+                }
                 let new = graph.error();
                 iterations += 1;
                 conv = converged(params, err, new);
                 err = new;
                 if !err.is_finite() {
-                    return Err(Error::NonFinite("error became non-finite".into()));
+                    return Err(Error::Diverged(
+                        "the error became non-finite (Gauss–Newton step)".into(),
+                    ));
                 }
             }
             Method::LevenbergMarquardt => {
@@ -168,7 +190,7 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
                     let mut new = f64::INFINITY;
                     let mut fidelity = -1.0;
                     if ok {
-                        let predicted = sys.solve_step(&mut steps)?;
+                        let predicted = sys.solve_step(&mut steps, &mut lsteps)?;
                         solves += 1;
                         for (k, p) in graph.poses.iter().enumerate() {
                             trial[k] = if graph.fixed[k] {
@@ -177,7 +199,10 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
                                 p.retract(&steps[k])
                             };
                         }
-                        new = graph.error_at(&trial);
+                        for (l, (x, d)) in graph.landmarks.iter().zip(&lsteps).enumerate() {
+                            ltrial[l] = x + d;
+                        }
+                        new = graph.error_at(&trial, &ltrial);
                         let actual = err - new;
                         fidelity = if predicted > 0.0 {
                             actual / predicted
@@ -190,6 +215,7 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
                     }
                     if ok && new.is_finite() && fidelity > params.min_model_fidelity {
                         std::mem::swap(&mut graph.poses, &mut trial);
+                        std::mem::swap(&mut graph.landmarks, &mut ltrial);
                         let old = err;
                         err = new;
                         lambda = (lambda / params.lambda_factor).max(0.0);
@@ -212,7 +238,7 @@ pub fn optimize_with<P: LieGroup<D>, const D: usize>(
         }
     }
     if params.factor_at_solution {
-        sys.linearize(graph, &graph.poses);
+        sys.linearize(graph, &graph.poses, &graph.landmarks);
         sys.factorize(0.0)?;
         sys.mark_solution_factor();
     }

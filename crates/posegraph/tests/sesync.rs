@@ -68,9 +68,22 @@ fn parking_garage() {
     check("parking-garage.g2o", 1.263e0);
 }
 #[test]
-fn cubicle_is_rejected_for_its_non_positive_definite_information() {
+fn cubicle_non_positive_definite_information_is_named() {
     let path = testdata::require_data!("posegraph/cubicle.g2o");
-    let e = io::read(&path).unwrap_err();
+    // GTSAM's reading (the default) accepts it with a warning naming the line ...
+    let (_, info) = io::read(&path).unwrap();
+    assert!(info.warnings_total > 1000, "{:?}", info.warnings);
+    assert!(
+        info.warnings[0].contains("cubicle.g2o:5753"),
+        "{:?}",
+        info.warnings
+    );
+    // ... the strict reading refuses it
+    let strict = io::ReadOptions {
+        non_pd: io::NonPdPolicy::Reject,
+        ..Default::default()
+    };
+    let e = io::read_with(&path, &strict).unwrap_err();
     assert!(matches!(e, posegraph::Error::NotPositiveDefinite(_)), "{e}");
     assert!(e.to_string().contains("cubicle.g2o:5753"), "{e}");
 }

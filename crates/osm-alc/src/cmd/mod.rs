@@ -55,9 +55,17 @@ impl std::fmt::Display for BadInput {
 }
 impl std::error::Error for BadInput {}
 
-/// Exit code for an error: 2 when the error chain holds an input error (a library error,
-/// an I/O error or [`BadInput`]), 1 otherwise.
+/// Exit code for an error: 3 for a numerical failure of the pose-graph optimiser (singular
+/// system, no convergence, divergence), 2 when the error chain holds an input error (a library
+/// error, an I/O error or [`BadInput`]), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
+    let numerical = e.chain().any(|c| {
+        c.downcast_ref::<::posegraph::Error>()
+            .is_some_and(|p| p.is_numerical())
+    });
+    if numerical {
+        return 3;
+    }
     let input = e.chain().any(|c| {
         c.is::<BadInput>()
             || c.is::<std::io::Error>()

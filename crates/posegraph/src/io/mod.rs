@@ -5,23 +5,43 @@
 //! * g2o `EDGE_SE3:QUAT` information is the upper triangle of a 6×6 matrix in **[t, r]**
 //!   order; it is permuted to our internal (GTSAM) **[r, t]** order on reading and back on
 //!   writing. Quaternions are normalised on reading.
-//! * g2o `EDGE_SE2` information: `I11 I12 I13 I22 I23 I33` (order x, y, θ). TORO `EDGE2`:
-//!   `Ixx Ixy Iyy Iθθ Ixθ Iyθ`. TORO `EDGE3` information: upper triangle in
-//!   `[x, y, z, roll, pitch, yaw]` order, treated like g2o's [t, r]; `VERTEX3`/`EDGE3`
-//!   angles are roll, pitch, yaw with R = Rz(yaw)·Ry(pitch)·Rx(roll).
+//! * g2o `EDGE_SE2` (and GTSAM's `ODOMETRY`) information: `I11 I12 I13 I22 I23 I33`
+//!   (order x, y, θ).
+//! * TORO `EDGE2` / `EDGE3` information is **ambiguous**: TORO writes `EDGE2` as
+//!   `Ixx Ixy Iyy Iθθ Ixθ Iyθ` and `EDGE3` as the upper triangle in `[x, y, z, roll, pitch,
+//!   yaw]` order, but GTSAM reads both as a row-by-row upper triangle in its own tangent order
+//!   (`EDGE2` like g2o, `EDGE3` as `[rx, ry, rz, tx, ty, tz]`). GTSAM's reading is the default
+//!   ([`InfoOrder::Gtsam`]); [`ReadOptions::toro_info`] selects TORO's. When the chosen
+//!   reading of a line is not positive definite but the other would be, a warning names the
+//!   line ([`ReadInfo::warnings`]). `VERTEX3`/`EDGE3` angles are roll, pitch, yaw with
+//!   R = Rz(yaw)·Ry(pitch)·Rx(roll).
+//! * An information matrix that is not positive definite is read as GTSAM's
+//!   `noiseModel::Gaussian::Information` reads it ([`NonPdPolicy::Gtsam`], the default, with a
+//!   warning): a diagonal one by its precisions (a zero precision leaves that direction
+//!   unconstrained; a negative one is an error), any other by `RᵀR` with `R` the partial
+//!   Cholesky factor Eigen's LLT leaves when it meets a non-positive pivot. A 2-D line with a
+//!   zero diagonal entry is refused, as GTSAM refuses it. [`NonPdPolicy::Reject`] refuses
+//!   every matrix that is not positive definite.
+//! * GTSAM's planar landmark lines: `LANDMARK pose lm x y v1 v2 v3` (Victoria Park: an
+//!   observation at body-frame `(x, y)`, converted to bearing `atan2(y, x)` and range
+//!   `hypot(x, y)`, with σ_bearing = √(v1/10), σ_range = √v1 when `|v1 − v3| < 1e-4`, else
+//!   1 and 1 — GTSAM's `load2D`), `BR pose lm bearing range σ_bearing σ_range`, and
+//!   `VERTEX_XY lm x y`. A landmark without a vertex line starts at the first observation
+//!   (`X_pose · (range·cos b, range·sin b)`). Landmark ids are their own namespace (GTSAM's
+//!   `L(id)` keys).
 //! * A file with no vertex lines gets its initial guess by odometry chaining in file order
 //!   (an unseen `id1` gets the identity, an unseen `id2` gets `X_id1 · Z`), exactly as
 //!   `gtsam.readG2o` does. In a file that has vertex lines, an edge to an undeclared vertex is
 //!   an error.
-//! * Unknown line types (e.g. TORO `EQUIV`, landmark lines) are skipped and counted in
+//! * Unknown line types (e.g. TORO `EQUIV`) are skipped and counted in
 //!   [`ReadInfo::skipped`]; a known line with missing or non-numeric fields is an error naming
 //!   the file and line.
 
-use crate::graph::{check_information, PoseGraph, PoseGraph2, PoseGraph3};
+use crate::graph::{BearingRange, PoseGraph, PoseGraph2, PoseGraph3};
 use crate::kernel::RobustKernel;
 use crate::lie::{LieGroup, Pose2, Pose3};
 use crate::{Error, Result};
-use nalgebra::{SMatrix, Vector3};
+use nalgebra::{SMatrix, Vector2, Vector3};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -69,8 +89,58 @@ pub struct ReadInfo {
     pub edges: usize,
     /// Poses whose initial value came from odometry chaining (edge-only files).
     pub chained: bool,
+    /// Landmark observation lines read (`LANDMARK`, `BR`).
+    pub landmark_observations: usize,
     /// Skipped line tags and their counts.
     pub skipped: BTreeMap<String, usize>,
+    /// Warnings naming file and line (information read differently from its face value);
+    /// at most [`MAX_WARNINGS`] are kept, `warnings_total` counts all.
+    pub warnings: Vec<String>,
+    /// Number of warnings, including those not kept.
+    pub warnings_total: usize,
+}
+
+/// Warnings kept in [`ReadInfo::warnings`].
+pub const MAX_WARNINGS: usize = 20;
+
+impl ReadInfo {
+    fn warn(&mut self, msg: String) {
+        self.warnings_total += 1;
+        if self.warnings.len() < MAX_WARNINGS {
+            self.warnings.push(msg);
+        }
+    }
+}
+
+/// How to read the information numbers of TORO `EDGE2` / `EDGE3` lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InfoOrder {
+    /// GTSAM's reading: upper triangle row by row in GTSAM's tangent order (`EDGE2` as g2o,
+    /// `EDGE3` as `[rx, ry, rz, tx, ty, tz]`).
+    #[default]
+    Gtsam,
+    /// TORO's layout: `EDGE2` as `Ixx Ixy Iyy Iθθ Ixθ Iyθ`, `EDGE3` as the upper triangle in
+    /// `[x, y, z, roll, pitch, yaw]` order.
+    Toro,
+}
+
+/// What to do with an information matrix that is not positive definite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NonPdPolicy {
+    /// Read it as GTSAM does (see the module documentation), with a warning.
+    #[default]
+    Gtsam,
+    /// Refuse it ([`Error::NotPositiveDefinite`] naming file and line).
+    Reject,
+}
+
+/// Options of [`read_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// Layout of TORO `EDGE2`/`EDGE3` information.
+    pub toro_info: InfoOrder,
+    /// Information matrices that are not positive definite.
+    pub non_pd: NonPdPolicy,
 }
 
 /// File format for writing.
@@ -82,15 +152,21 @@ pub enum Format {
     Toro,
 }
 
-/// Read a g2o or TORO file (the line tags decide; both may be mixed as GTSAM allows).
+/// Read a g2o or TORO file (the line tags decide; both may be mixed as GTSAM allows) with
+/// the default [`ReadOptions`] (GTSAM's readings).
 pub fn read(path: impl AsRef<Path>) -> Result<(Dataset, ReadInfo)> {
+    read_with(path, &ReadOptions::default())
+}
+
+/// [`read`] with options.
+pub fn read_with(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<(Dataset, ReadInfo)> {
     let path = path.as_ref();
     let text = std::fs::read(path).map_err(|e| Error::Io {
         path: path.display().to_string(),
         source: e,
     })?;
     let text = String::from_utf8_lossy(&text);
-    read_str(&text, &path.display().to_string())
+    read_str_with(&text, &path.display().to_string(), opts)
 }
 
 /// The raw 2-D or 3-D parse, before graph building.
@@ -160,6 +236,16 @@ struct RawEdge<P, const D: usize> {
     line: usize,
 }
 
+/// A planar landmark observation (`LANDMARK` or `BR`), as bearing and range.
+struct RawObs {
+    pose: u64,
+    landmark: u64,
+    bearing_rad: f64,
+    range_m: f64,
+    sigmas: [f64; 2],
+    line: usize,
+}
+
 /// Permutation between the file's [t, r] order and our internal [r, t] order (an involution).
 fn swap_tr(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
     let p = [3usize, 4, 5, 0, 1, 2];
@@ -179,14 +265,129 @@ fn upper_from(vals: &[f64]) -> SMatrix<f64, 6, 6> {
     m
 }
 
-/// Parse g2o/TORO text; `name` names the source in error messages.
+/// The 3×3 information of a 2-D line in g2o order (`I11 I12 I13 I22 I23 I33`).
+fn info2_g2o(v: &[f64]) -> SMatrix<f64, 3, 3> {
+    SMatrix::<f64, 3, 3>::new(v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5])
+}
+
+/// The 3×3 information of a 2-D line in TORO order (`Ixx Ixy Iyy Iθθ Ixθ Iyθ`).
+fn info2_toro(v: &[f64]) -> SMatrix<f64, 3, 3> {
+    SMatrix::<f64, 3, 3>::new(v[0], v[1], v[4], v[1], v[2], v[5], v[4], v[5], v[3])
+}
+
+fn is_pd<const D: usize>(m: &SMatrix<f64, D, D>) -> bool {
+    m.cholesky().is_some()
+}
+
+/// `RᵀR` with `R` what Eigen's unblocked `LLT` leaves in place: the Cholesky columns up to
+/// the first non-positive pivot, the untouched lower triangle of the input from there on
+/// (`noiseModel::Gaussian::Information` takes `llt.matrixU()` without checking `info()`).
+fn gtsam_partial_llt<const D: usize>(m: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    let mut a = *m;
+    for k in 0..D {
+        let mut x = a[(k, k)];
+        for j in 0..k {
+            x -= a[(k, j)] * a[(k, j)];
+        }
+        if x <= 0.0 {
+            break;
+        }
+        let x = x.sqrt();
+        a[(k, k)] = x;
+        for i in k + 1..D {
+            let mut v = a[(i, k)];
+            for j in 0..k {
+                v -= a[(i, j)] * a[(k, j)];
+            }
+            a[(i, k)] = v / x;
+        }
+    }
+    let l = a.lower_triangle();
+    l * l.transpose()
+}
+
+/// GTSAM's `checkIfDiagonal` (off-diagonal entries within 1e-9 of zero).
+fn diagonal_of<const D: usize>(m: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
+    for r in 0..D {
+        for c in r + 1..D {
+            if m[(r, c)].abs() > 1e-9 {
+                return None;
+            }
+        }
+    }
+    Some(SMatrix::<f64, D, D>::from_diagonal(&m.diagonal()))
+}
+
+/// The information matrix GTSAM builds from `m` (see the module documentation).
+fn information_as_gtsam<const D: usize>(
+    m: SMatrix<f64, D, D>,
+    opts: &ReadOptions,
+    cx: &Ctx<'_>,
+    tag: &str,
+    info: &mut ReadInfo,
+) -> Result<SMatrix<f64, D, D>> {
+    let what = format!("{}:{}: {tag}", cx.file, cx.line);
+    if let Some(d) = diagonal_of(&m) {
+        // noiseModel::Diagonal::Precisions
+        if d.diagonal().iter().any(|&p| p < 0.0) {
+            return Err(Error::NotPositiveDefinite(format!(
+                "{what}: information matrix has a negative precision on its diagonal"
+            )));
+        }
+        if d.diagonal().iter().all(|&p| p > 0.0) {
+            return Ok(d);
+        }
+        if opts.non_pd == NonPdPolicy::Reject {
+            return Err(Error::NotPositiveDefinite(format!(
+                "{what}: information matrix has a zero precision (positive semi-definite)"
+            )));
+        }
+        info.warn(format!(
+            "{what}: zero precision on the diagonal: that direction is unconstrained (as GTSAM \
+             reads it)"
+        ));
+        return Ok(d);
+    }
+    check_information_symmetric(&m, &what)?;
+    if is_pd(&m) {
+        return Ok(m);
+    }
+    if opts.non_pd == NonPdPolicy::Reject {
+        return Err(Error::NotPositiveDefinite(format!(
+            "{what}: information matrix is not positive definite"
+        )));
+    }
+    info.warn(format!(
+        "{what}: information matrix is not positive definite; read as GTSAM reads it (RᵀR of \
+         its partial Cholesky factor)"
+    ));
+    Ok(gtsam_partial_llt(&m))
+}
+
+fn check_information_symmetric<const D: usize>(m: &SMatrix<f64, D, D>, what: &str) -> Result<()> {
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(Error::NonFinite(format!(
+            "{what}: information matrix has NaN/inf"
+        )));
+    }
+    Ok(())
+}
+
+/// Parse g2o/TORO text with the default options; `name` names the source in error messages.
 pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
+    read_str_with(text, name, &ReadOptions::default())
+}
+
+/// Parse g2o/TORO text; `name` names the source in error messages.
+pub fn read_str_with(text: &str, name: &str, opts: &ReadOptions) -> Result<(Dataset, ReadInfo)> {
     let mut dim = Dim::Unknown;
     let mut info = ReadInfo::default();
     let mut v2: Vec<(u64, Pose2, usize)> = Vec::new();
     let mut v3: Vec<(u64, Pose3, usize)> = Vec::new();
     let mut e2: Vec<RawEdge<Pose2, 3>> = Vec::new();
     let mut e3: Vec<RawEdge<Pose3, 6>> = Vec::new();
+    let mut lm_vertices: Vec<(u64, Vector2<f64>, usize)> = Vec::new();
+    let mut obs: Vec<RawObs> = Vec::new();
     let mut fixed: Vec<(u64, usize)> = Vec::new();
     for (ln, raw) in text.lines().enumerate() {
         let cx = Ctx {
@@ -223,7 +424,14 @@ pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
                 v2.push((id, p, cx.line));
                 info.vertices += 1;
             }
-            "EDGE_SE2" | "EDGE2" => {
+            "VERTEX_XY" => {
+                set_dim(false)?;
+                cx.exact(&tok, tag, 3)?;
+                let id = cx.id(&tok, 1, tag, 3)?;
+                let p = Vector2::new(cx.num(&tok, 2, tag, 3)?, cx.num(&tok, 3, tag, 3)?);
+                lm_vertices.push((id, p, cx.line));
+            }
+            "EDGE_SE2" | "EDGE2" | "ODOMETRY" => {
                 set_dim(false)?;
                 cx.exact(&tok, tag, 11)?;
                 let a = cx.id(&tok, 1, tag, 11)?;
@@ -233,14 +441,34 @@ pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
                     *x = cx.num(&tok, 3 + k, tag, 11)?;
                 }
                 let z = Pose2::new(v[0], v[1], v[2]);
-                let m = if tag == "EDGE_SE2" {
-                    // I11 I12 I13 I22 I23 I33
-                    SMatrix::<f64, 3, 3>::new(v[3], v[4], v[5], v[4], v[6], v[7], v[5], v[7], v[8])
+                let n = &v[3..];
+                let toro = tag == "EDGE2" && opts.toro_info == InfoOrder::Toro;
+                let (m, other, order, other_order) = if toro {
+                    (info2_toro(n), info2_g2o(n), "TORO", "GTSAM (g2o)")
                 } else {
-                    // TORO: Ixx Ixy Iyy Itt Ixt Iyt
-                    SMatrix::<f64, 3, 3>::new(v[3], v[4], v[7], v[4], v[5], v[8], v[7], v[8], v[6])
+                    (info2_g2o(n), info2_toro(n), "GTSAM (g2o)", "TORO")
                 };
-                check_information(&m, &format!("{name}:{}: {tag}", cx.line))?;
+                if tag == "EDGE2" && !is_pd(&m) && is_pd(&other) {
+                    info.warn(format!(
+                        "{name}:{}: EDGE2 information is not positive definite in {order} order \
+                         but would be in {other_order} order (select the other order)",
+                        cx.line
+                    ));
+                }
+                // GTSAM refuses a zero on the diagonal of a 2-D information matrix
+                if m.diagonal().iter().any(|&d| d == 0.0) {
+                    return Err(Error::NotPositiveDefinite(format!(
+                        "{name}:{}: {tag}: zero on the diagonal of the information matrix read in \
+                         {order} order{}",
+                        cx.line,
+                        if tag == "EDGE2" && is_pd(&other) {
+                            format!("; it is positive definite in {other_order} order")
+                        } else {
+                            String::new()
+                        }
+                    )));
+                }
+                let m = information_as_gtsam(m, opts, &cx, tag, &mut info)?;
                 e2.push(RawEdge {
                     a,
                     b,
@@ -249,6 +477,44 @@ pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
                     line: cx.line,
                 });
                 info.edges += 1;
+            }
+            "LANDMARK" | "BR" => {
+                set_dim(false)?;
+                let need = if tag == "LANDMARK" { 7 } else { 6 };
+                cx.exact(&tok, tag, need)?;
+                let pose = cx.id(&tok, 1, tag, need)?;
+                let landmark = cx.id(&tok, 2, tag, need)?;
+                let mut v = [0.0; 5];
+                for (k, x) in v.iter_mut().take(need - 2).enumerate() {
+                    *x = cx.num(&tok, 3 + k, tag, need)?;
+                }
+                let (bearing_rad, range_m, sigmas) = if tag == "LANDMARK" {
+                    // GTSAM's load2D: body-frame (x, y) → bearing, range; the x–y covariance
+                    // is taken as the uncertainty at 10 m when it is circular.
+                    let (lx, ly, v1, v3) = (v[0], v[1], v[2], v[4]);
+                    let s = if (v1 - v3).abs() < 1e-4 {
+                        [(v1 / 10.0).sqrt(), v1.sqrt()]
+                    } else {
+                        [1.0, 1.0]
+                    };
+                    (ly.atan2(lx), (lx * lx + ly * ly).sqrt(), s)
+                } else {
+                    (v[0], v[1], [v[2], v[3]])
+                };
+                if !sigmas.iter().all(|s| s.is_finite() && *s > 0.0) {
+                    return Err(cx.err(format!(
+                        "{tag}: standard deviations must be positive, got {sigmas:?}"
+                    )));
+                }
+                obs.push(RawObs {
+                    pose,
+                    landmark,
+                    bearing_rad,
+                    range_m,
+                    sigmas,
+                    line: cx.line,
+                });
+                info.landmark_observations += 1;
             }
             "VERTEX_SE3:QUAT" => {
                 set_dim(true)?;
@@ -307,8 +573,25 @@ pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
                     }
                     Pose3::from_translation_quaternion([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
                 };
-                let m = swap_tr(&upper_from(&v[nmeas..]));
-                check_information(&m, &format!("{name}:{}: {tag}", cx.line))?;
+                let face = upper_from(&v[nmeas..]);
+                let m = if tag == "EDGE3" {
+                    // GTSAM reads EDGE3 information as its own [r, t] order; TORO's is [t, r]
+                    let (m, other, order, other_order) = match opts.toro_info {
+                        InfoOrder::Gtsam => (face, swap_tr(&face), "GTSAM [r, t]", "TORO [t, r]"),
+                        InfoOrder::Toro => (swap_tr(&face), face, "TORO [t, r]", "GTSAM [r, t]"),
+                    };
+                    if !is_pd(&m) && is_pd(&other) {
+                        info.warn(format!(
+                            "{name}:{}: EDGE3 information is not positive definite in {order} \
+                             order but would be in {other_order} order (select the other order)",
+                            cx.line
+                        ));
+                    }
+                    m
+                } else {
+                    swap_tr(&face)
+                };
+                let m = information_as_gtsam(m, opts, &cx, tag, &mut info)?;
                 e3.push(RawEdge {
                     a,
                     b,
@@ -333,32 +616,69 @@ pub fn read_str(text: &str, name: &str) -> Result<(Dataset, ReadInfo)> {
     }
     match dim {
         Dim::Two => {
-            let g = build(v2, e2, &fixed, name, &mut info)?;
+            let mut g = build(v2, e2, obs, &fixed, name, &mut info)?;
+            add_landmark_vertices(&mut g, lm_vertices, name)?;
             Ok((Dataset::Planar(g), info))
         }
         Dim::Three => {
-            let g = build(v3, e3, &fixed, name, &mut info)?;
+            let g = build(v3, e3, obs, &fixed, name, &mut info)?;
             Ok((Dataset::Spatial(g), info))
         }
         Dim::Unknown => Err(Error::Parse {
             file: name.to_string(),
             line: 0,
             msg: "no pose-graph lines (VERTEX_SE2, EDGE_SE2, VERTEX_SE3:QUAT, EDGE_SE3:QUAT, \
-                  VERTEX2, EDGE2, VERTEX3, EDGE3)"
+                  VERTEX2, EDGE2, VERTEX3, EDGE3, ODOMETRY, LANDMARK)"
                 .into(),
         }),
     }
 }
 
+/// Landmarks declared by `VERTEX_XY` take their initial value from that line; a declared
+/// landmark nobody observes is an error (it could not be estimated).
+fn add_landmark_vertices(
+    g: &mut PoseGraph2,
+    verts: Vec<(u64, Vector2<f64>, usize)>,
+    name: &str,
+) -> Result<()> {
+    let idx: HashMap<u64, usize> = g
+        .landmark_ids
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    for (id, p, line) in verts {
+        if !seen.insert(id) {
+            return Err(Error::Parse {
+                file: name.to_string(),
+                line,
+                msg: format!("landmark id {id} declared twice"),
+            });
+        }
+        match idx.get(&id) {
+            Some(&k) => g.landmarks[k] = p,
+            None => {
+                return Err(Error::NotAnchored(format!(
+                    "{name}:{line}: landmark {id} is declared but never observed"
+                )))
+            }
+        }
+    }
+    Ok(())
+}
+
 fn build<P: LieGroup<D>, const D: usize>(
     verts: Vec<(u64, P, usize)>,
     edges: Vec<RawEdge<P, D>>,
+    obs: Vec<RawObs>,
     fixed: &[(u64, usize)],
     name: &str,
     info: &mut ReadInfo,
 ) -> Result<PoseGraph<P, D>> {
     let mut g = PoseGraph::<P, D>::new();
     let mut idx: HashMap<u64, usize> = HashMap::new();
+    let mut lidx: HashMap<u64, usize> = HashMap::new();
     let have_vertices = !verts.is_empty();
     for (id, p, line) in verts {
         if idx.contains_key(&id) {
@@ -370,35 +690,84 @@ fn build<P: LieGroup<D>, const D: usize>(
         }
         idx.insert(id, g.add_pose(id, p));
     }
-    for e in edges {
-        if e.a == e.b {
-            return Err(Error::Parse {
-                file: name.to_string(),
-                line: e.line,
-                msg: format!("edge connects vertex {} to itself", e.a),
-            });
-        }
-        if have_vertices {
-            for id in [e.a, e.b] {
-                if !idx.contains_key(&id) {
-                    return Err(Error::UnknownVertex(format!(
-                        "{name}:{}: edge {} -> {} references vertex {id}, which no vertex line \
-                         declares",
-                        e.line, e.a, e.b
-                    )));
+    let unknown = |line: usize, what: String, id: u64| {
+        Error::UnknownVertex(format!(
+            "{name}:{line}: {what} references vertex {id}, which no vertex line declares"
+        ))
+    };
+    // edges and observations in file order (GTSAM's chaining depends on it)
+    let mut obs = obs.into_iter().peekable();
+    let mut edges = edges.into_iter().peekable();
+    loop {
+        let take_edge = match (edges.peek(), obs.peek()) {
+            (Some(e), Some(o)) => e.line < o.line,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        if take_edge {
+            let Some(e) = edges.next() else { break };
+            if e.a == e.b {
+                return Err(Error::Parse {
+                    file: name.to_string(),
+                    line: e.line,
+                    msg: format!("edge connects vertex {} to itself", e.a),
+                });
+            }
+            if have_vertices {
+                for id in [e.a, e.b] {
+                    if !idx.contains_key(&id) {
+                        return Err(unknown(e.line, format!("edge {} -> {}", e.a, e.b), id));
+                    }
+                }
+            } else {
+                info.chained = true;
+                idx.entry(e.a)
+                    .or_insert_with(|| g.add_pose(e.a, P::identity()));
+                if !idx.contains_key(&e.b) {
+                    let xa = g.poses[idx[&e.a]];
+                    idx.insert(e.b, g.add_pose(e.b, xa.compose(&e.z)));
                 }
             }
+            let (ia, ib) = (idx[&e.a], idx[&e.b]);
+            g.add_between(ia, ib, e.z, e.info, RobustKernel::None);
         } else {
-            info.chained = true;
-            idx.entry(e.a)
-                .or_insert_with(|| g.add_pose(e.a, P::identity()));
-            if !idx.contains_key(&e.b) {
-                let xa = g.poses[idx[&e.a]];
-                idx.insert(e.b, g.add_pose(e.b, xa.compose(&e.z)));
+            let Some(o) = obs.next() else { break };
+            if have_vertices && !idx.contains_key(&o.pose) {
+                return Err(unknown(
+                    o.line,
+                    format!("observation of landmark {}", o.landmark),
+                    o.pose,
+                ));
             }
+            let ip = *idx
+                .entry(o.pose)
+                .or_insert_with(|| g.add_pose(o.pose, P::identity()));
+            let il = match lidx.get(&o.landmark) {
+                Some(&k) => k,
+                None => {
+                    // GTSAM: X_pose · (Rot2(bearing) · (range, 0))
+                    let (s, c) = o.bearing_rad.sin_cos();
+                    let local = Vector2::new(c * o.range_m, s * o.range_m);
+                    let Some(world) = g.poses[ip].transform_point(&local) else {
+                        return Err(Error::UnsupportedFactor(format!(
+                            "{name}:{}: landmark observations are planar only",
+                            o.line
+                        )));
+                    };
+                    let k = g.add_landmark(o.landmark, world);
+                    lidx.insert(o.landmark, k);
+                    k
+                }
+            };
+            g.bearing_ranges.push(BearingRange {
+                pose: ip,
+                landmark: il,
+                bearing_rad: o.bearing_rad,
+                range_m: o.range_m,
+                sigmas: o.sigmas,
+            });
         }
-        let (ia, ib) = (idx[&e.a], idx[&e.b]);
-        g.add_between(ia, ib, e.z, e.info, RobustKernel::None);
     }
     for &(id, line) in fixed {
         match idx.get(&id) {
@@ -458,6 +827,22 @@ pub fn write_string(ds: &Dataset, format: Format) -> String {
                     }
                 }
                 s.push('\n');
+            }
+            // landmarks: GTSAM's VERTEX_XY and BR lines (load2D reads both)
+            for (k, l) in g.landmarks.iter().enumerate() {
+                let _ = writeln!(s, "VERTEX_XY {} {} {}", g.landmark_ids[k], l.x, l.y);
+            }
+            for f in &g.bearing_ranges {
+                let _ = writeln!(
+                    s,
+                    "BR {} {} {} {} {} {}",
+                    g.ids[f.pose],
+                    g.landmark_ids[f.landmark],
+                    f.bearing_rad,
+                    f.range_m,
+                    f.sigmas[0],
+                    f.sigmas[1]
+                );
             }
             write_fix(&mut s, &g.ids, &g.fixed, format);
         }
@@ -567,9 +952,17 @@ EDGE_SE2 0 1 1 0 0.1 10 1 0 20 0 30\nEDGE_SE2 1 2 1 0.1 0.1 10 0 0 10 0 10\nEDGE
         // TORO round trip keeps the information layout
         let toro = write_string(&ds, Format::Toro);
         assert!(toro.starts_with("VERTEX2 0"));
-        let (ds3, _) = read_str(&toro, "w.graph").unwrap();
+        let toro_opts = ReadOptions {
+            toro_info: InfoOrder::Toro,
+            ..Default::default()
+        };
+        let (ds3, _) = read_str_with(&toro, "w.graph", &toro_opts).unwrap();
         let Dataset::Planar(g3) = &ds3 else { panic!() };
         assert_eq!(g3.edges[0].information, g.edges[0].information);
+        // GTSAM's reading of the same TORO text is the g2o layout; here it is not positive
+        // definite and the TORO one is: refused, with the hint
+        let e = read_str(&toro, "w.graph").unwrap_err();
+        assert!(e.to_string().contains("TORO order"), "{e}");
     }
 
     #[test]
@@ -592,11 +985,110 @@ EDGE_SE3:QUAT 0 1 1 0 0 0.1 0.2 0.3 0.9 1 0.1 0.2 0.3 0.4 0.5 2 0 0 0 0 3 0 0 0 
         };
         assert!((g2.edges[0].information - m).amax() < 1e-12);
         assert!((g2.poses[1].rot - g.poses[1].rot).amax() < 1e-12);
-        let toro = read_str(&write_string(&ds, Format::Toro), "w").unwrap().0;
+        let toro_opts = ReadOptions {
+            toro_info: InfoOrder::Toro,
+            ..Default::default()
+        };
+        let toro = read_str_with(&write_string(&ds, Format::Toro), "w", &toro_opts)
+            .unwrap()
+            .0;
         let Dataset::Spatial(g3) = &toro else {
             panic!()
         };
         assert!((g3.poses[1].rot - g.poses[1].rot).amax() < 1e-12);
+    }
+
+    #[test]
+    fn edge2_information_is_read_in_gtsam_order_by_default() {
+        // 1 2 3 4 5 6: g2o [[1,2,3],[2,4,5],[3,5,6]] (not PD), TORO [[1,2,5],[2,3,6],[5,6,4]]
+        let pd_in_g2o = "EDGE2 0 1 1 0 0 10 1 0 20 0 30\n";
+        let (ds, info) = read_str(pd_in_g2o, "a.graph").unwrap();
+        let Dataset::Planar(g) = &ds else { panic!() };
+        assert_eq!(g.edges[0].information[(1, 1)], 20.0);
+        assert_eq!(g.edges[0].information[(2, 2)], 30.0);
+        // the TORO reading [[10,1,0],[1,0,30],[0,30,20]] is not PD: no warning
+        assert!(info.warnings.is_empty());
+        // a line PD in TORO order only: refused in GTSAM order with a hint (zero diagonal)
+        let toro_only = "EDGE2 0 1 1 0 0 1 0 1 1 0 0\n";
+        let e = read_str(toro_only, "b.graph").unwrap_err();
+        assert!(
+            e.to_string().contains("b.graph:1") && e.to_string().contains("TORO"),
+            "{e}"
+        );
+        // a non-diagonal, non-PD GTSAM reading that TORO's makes PD: warning + GTSAM's reading
+        let warn = "EDGE2 0 1 1 0 0 4 1 2 3 0 0.5\n";
+        let (_, info) = read_str(warn, "c.graph").unwrap();
+        assert_eq!(info.warnings_total, 2, "{:?}", info.warnings);
+        assert!(
+            info.warnings[0].contains("c.graph:1"),
+            "{:?}",
+            info.warnings
+        );
+    }
+
+    #[test]
+    fn non_positive_definite_information_follows_gtsam() {
+        // GTSAM's partial Cholesky: the figures gtsam 4.3 gives for cubicle.g2o line 5753
+        // (noiseModel R of that factor) are reproduced by RᵀR.
+        let m = SMatrix::<f64, 3, 3>::new(4.0, 2.0, 6.0, 2.0, 10.0, 0.0, 6.0, 0.0, 1.0);
+        let r = gtsam_partial_llt(&m);
+        // L = [[2,0,0],[1,3,0],[3,−1,1(untouched)]] → L Lᵀ
+        let l = SMatrix::<f64, 3, 3>::new(2.0, 0.0, 0.0, 1.0, 3.0, 0.0, 3.0, -1.0, 1.0);
+        assert!((r - l * l.transpose()).amax() < 1e-12, "{r}");
+        let i3 = SMatrix::<f64, 3, 3>::identity();
+        assert_eq!(gtsam_partial_llt(&i3), i3);
+        let bad = "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 4 2 6 10 0 1\n";
+        let (ds, info) = read_str(bad, "p.g2o").unwrap();
+        assert!(info.warnings[0].contains("p.g2o:3"), "{:?}", info.warnings);
+        let Dataset::Planar(g) = &ds else { panic!() };
+        assert!((g.edges[0].information - r).amax() < 1e-12);
+        let strict = ReadOptions {
+            non_pd: NonPdPolicy::Reject,
+            ..Default::default()
+        };
+        let e = read_str_with(bad, "p.g2o", &strict).unwrap_err();
+        assert!(matches!(e, Error::NotPositiveDefinite(_)) && e.to_string().contains("p.g2o:3"));
+        // a negative precision is never accepted
+        let neg = "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1 0 0\nEDGE_SE2 0 1 1 0 0 -1 0 0 1 0 1\n";
+        assert!(matches!(
+            read_str(neg, "n.g2o"),
+            Err(Error::NotPositiveDefinite(_))
+        ));
+    }
+
+    #[test]
+    fn landmark_lines_become_bearing_range_factors() {
+        let txt = "ODOMETRY 0 1 1 0 0 100 0 0 100 0 100\nLANDMARK 1 7 3 4 0.4 0 0.4\n\
+                   BR 0 7 0.9 5.5 0.1 0.2\nLANDMARK 1 8 1 0 0.4 0 0.5\n";
+        let (ds, info) = read_str(txt, "v.txt").unwrap();
+        assert_eq!(info.landmark_observations, 3);
+        let Dataset::Planar(g) = &ds else { panic!() };
+        assert_eq!(g.landmark_ids, vec![7, 8]);
+        let f = g.bearing_ranges[0];
+        assert!((f.range_m - 5.0).abs() < 1e-12 && (f.bearing_rad - 4f64.atan2(3.0)).abs() < 1e-15);
+        assert!(
+            (f.sigmas[0] - 0.04f64.sqrt()).abs() < 1e-15
+                && (f.sigmas[1] - 0.4f64.sqrt()).abs() < 1e-15
+        );
+        // non-circular covariance: GTSAM's unit sigmas
+        assert_eq!(g.bearing_ranges[2].sigmas, [1.0, 1.0]);
+        // first observation from pose 1 at (1, 0, 0): landmark at (4, 4)
+        assert!((g.landmarks[0] - Vector2::new(4.0, 4.0)).norm() < 1e-12);
+        assert!(g.bearing_ranges[0].error(&g.poses[1], &g.landmarks[0]) < 1e-20);
+        let e = read_str("LANDMARK 1 7 3 4 0.4 0\n", "s.txt").unwrap_err();
+        assert!(e.to_string().contains("s.txt:1"), "{e}");
+        let e = read_str("BR 1 7 0.3 4 0 1\n", "z.txt").unwrap_err();
+        assert!(e.to_string().contains("z.txt:1"), "{e}");
+        // written as VERTEX_XY + BR and read back
+        let back = read_str(&write_string(&ds, Format::G2o), "w.txt")
+            .unwrap()
+            .0;
+        let Dataset::Planar(b) = &back else { panic!() };
+        assert_eq!(b.bearing_ranges.len(), 3);
+        assert!((b.landmarks[1] - g.landmarks[1]).norm() < 1e-12);
+        let mut g2 = g.clone();
+        g2.add_gtsam_prior();
+        g2.validate().unwrap();
     }
 
     #[test]
