@@ -1,0 +1,12 @@
+//! CDR decoder of nav_msgs/msg/Odometry (the /odom input) on arbitrary bytes: a message that
+//! re-encodes to a decodable message, or a typed error; never a panic.
+#![no_main]
+use libfuzzer_sys::fuzz_target;
+use ros2_msgs::Message;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(m) = ros2_msgs::Odometry::decode(data) {
+        let again = ros2_msgs::Odometry::decode(&m.encode()).expect("re-encoded message decodes");
+        assert_eq!(again.encode(), m.encode());
+    }
+});
