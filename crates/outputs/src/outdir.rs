@@ -1,0 +1,414 @@
+//! An output folder owned by one run at a time.
+//!
+//! [`OutDir::create`] creates the folder (the preflight: it fails before any work if the
+//! folder cannot be created or written), takes an exclusive lock on [`OutDir::LOCK`] inside
+//! it (an advisory `flock` through `fs4`, released when the process ends, even by SIGKILL), so
+//! a second concurrent writer is refused with a message naming the holder, then removes every
+//! file the previous run listed in its manifest [`OutDir::MANIFEST`], and starts a new
+//! manifest. Files are written atomically through [`OutDir::write`] and recorded in the
+//! manifest as they land, so at any moment the folder holds the files of exactly one run and
+//! the manifest says which, and whether it finished ([`RunInfo::complete`]).
+//! [`OutDir::resume`] keeps the previous run's files instead (for runs that continue).
+
+use crate::atomic::write_atomic;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::fs::File;
+use std::io::{Read, Seek, Write};
+use std::path::{Component, Path, PathBuf};
+
+/// What a run manifest records.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// Unique id of the run: start time (Unix seconds) and process id.
+    pub run_id: String,
+    /// The command line (or another description of what produced the files).
+    pub command: String,
+    /// The seed of the run, if it has one.
+    pub seed: Option<u64>,
+    /// Start time, Unix seconds.
+    pub started_unix_s: u64,
+    /// Whether the run finished ([`OutDir::finish`]); `false` while running or if killed.
+    pub complete: bool,
+    /// Files written by the run, relative to the folder, in the order written.
+    pub files: Vec<String>,
+}
+
+impl RunInfo {
+    /// A new run of `command` with an optional seed, started now.
+    pub fn new(command: impl Into<String>, seed: Option<u64>) -> Self {
+        let started_unix_s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        Self {
+            run_id: format!("{started_unix_s}-{}", std::process::id()),
+            command: command.into(),
+            seed,
+            started_unix_s,
+            complete: false,
+            files: Vec::new(),
+        }
+    }
+}
+
+/// An output folder locked by this run (see the module documentation).
+#[derive(Debug)]
+pub struct OutDir {
+    dir: PathBuf,
+    // Held for the lifetime of the value: the lock goes with the file descriptor.
+    _lock: File,
+    run: RunInfo,
+    previous: Option<RunInfo>,
+}
+
+fn plain_name(dir: &Path, name: &str) -> Result<PathBuf> {
+    let p = Path::new(name);
+    let ok = !name.is_empty() && p.components().all(|c| matches!(c, Component::Normal(_)));
+    if !ok {
+        return Err(Error::BadName {
+            dir: dir.to_path_buf(),
+            name: name.to_string(),
+        });
+    }
+    Ok(p.to_path_buf())
+}
+
+impl OutDir {
+    /// The lock file inside the folder.
+    pub const LOCK: &'static str = ".osm-alc.lock";
+    /// The run manifest inside the folder.
+    pub const MANIFEST: &'static str = "osm-alc-run.json";
+
+    /// Take `dir` for a new run, replacing the previous run's files.
+    pub fn create(dir: impl AsRef<Path>, run: RunInfo) -> Result<Self> {
+        let d = Self::open(dir.as_ref(), run)?;
+        if let Some(prev) = &d.previous {
+            for name in &prev.files {
+                // Names from the manifest are checked like ours: never outside the folder.
+                let Ok(rel) = plain_name(&d.dir, name) else {
+                    continue;
+                };
+                let p = d.dir.join(rel);
+                match std::fs::remove_file(&p) {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => return Err(Error::io(p, e)),
+                }
+            }
+        }
+        d.save()?;
+        Ok(d)
+    }
+
+    /// Take `dir` for a run that continues the previous one: its files stay and stay listed.
+    pub fn resume(dir: impl AsRef<Path>, run: RunInfo) -> Result<Self> {
+        let mut d = Self::open(dir.as_ref(), run)?;
+        if let Some(prev) = &d.previous {
+            d.run.files = prev.files.clone();
+        }
+        d.save()?;
+        Ok(d)
+    }
+
+    fn open(dir: &Path, run: RunInfo) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::NotWritable {
+            path: dir.to_path_buf(),
+            source: e,
+        })?;
+        let lock_path = dir.join(Self::LOCK);
+        let mut lock = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&lock_path)
+            .map_err(|e| Error::NotWritable {
+                path: dir.to_path_buf(),
+                source: e,
+            })?;
+        // Called through the trait: `std::fs::File::try_lock` (Rust 1.89) is newer than the
+        // workspace's minimum Rust version.
+        match fs4::FileExt::try_lock(&lock) {
+            Ok(()) => {}
+            Err(fs4::TryLockError::Error(e)) => return Err(Error::io(&lock_path, e)),
+            Err(fs4::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = lock.read_to_string(&mut holder);
+                let holder = holder.trim();
+                return Err(Error::Locked {
+                    dir: dir.to_path_buf(),
+                    holder: if holder.is_empty() {
+                        "holder unknown".into()
+                    } else {
+                        holder.to_string()
+                    },
+                });
+            }
+        }
+        let who = format!("pid {}: {}", std::process::id(), run.command);
+        lock.set_len(0)
+            .and_then(|_| lock.rewind())
+            .and_then(|_| lock.write_all(who.as_bytes()))
+            .map_err(|e| Error::io(&lock_path, e))?;
+        let mpath = dir.join(Self::MANIFEST);
+        let previous = match std::fs::read(&mpath) {
+            Ok(b) => Some(
+                serde_json::from_slice::<RunInfo>(&b).map_err(|e| Error::Manifest {
+                    path: mpath.clone(),
+                    source: e,
+                })?,
+            ),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(Error::io(mpath, e)),
+        };
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            _lock: lock,
+            run,
+            previous,
+        })
+    }
+
+    fn save(&self) -> Result<()> {
+        let path = self.dir.join(Self::MANIFEST);
+        let json = serde_json::to_vec_pretty(&self.run).map_err(|e| Error::Manifest {
+            path: path.clone(),
+            source: e,
+        })?;
+        write_atomic(&path, |w| w.write_all(&json))
+    }
+
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// This run's manifest so far.
+    pub fn run(&self) -> &RunInfo {
+        &self.run
+    }
+
+    /// The manifest of the run that used the folder before, if any.
+    pub fn previous(&self) -> Option<&RunInfo> {
+        self.previous.as_ref()
+    }
+
+    /// The path of `name` (a relative file name, sub-folders allowed, no `..`) in the folder.
+    pub fn path(&self, name: &str) -> Result<PathBuf> {
+        Ok(self.dir.join(plain_name(&self.dir, name)?))
+    }
+
+    /// Write `name` atomically with `f` and record it in the manifest.
+    pub fn write(
+        &mut self,
+        name: &str,
+        f: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<PathBuf> {
+        let path = self.path(name)?;
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::NotWritable {
+                path: parent.to_path_buf(),
+                source: e,
+            })?;
+        }
+        write_atomic(&path, f)?;
+        self.record(name)?;
+        Ok(path)
+    }
+
+    /// Record a file written into the folder by other means (it should have been written
+    /// atomically too), so the next run removes it.
+    pub fn record(&mut self, name: &str) -> Result<()> {
+        plain_name(&self.dir, name)?;
+        if !self.run.files.iter().any(|f| f == name) {
+            self.run.files.push(name.to_string());
+        }
+        self.save()
+    }
+
+    /// Mark the run complete in the manifest and release the folder.
+    pub fn finish(mut self) -> Result<RunInfo> {
+        self.run.complete = true;
+        self.save()?;
+        Ok(self.run.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Barrier};
+
+    fn write(d: &mut OutDir, name: &str, text: &str) {
+        d.write(name, |w| w.write_all(text.as_bytes())).unwrap();
+    }
+
+    #[test]
+    fn a_rerun_removes_every_file_of_the_previous_run() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        let mut a = OutDir::create(&dir, RunInfo::new("simulate --seed 1", Some(1))).unwrap();
+        write(&mut a, "metrics.json", "{}");
+        write(&mut a, "report/summary.json", "{}");
+        write(&mut a, "online.tum", "a");
+        let ra = a.finish().unwrap();
+        assert!(ra.complete);
+        assert_eq!(
+            ra.files,
+            ["metrics.json", "report/summary.json", "online.tum"]
+        );
+        // A file the user put there is not ours and stays.
+        std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+
+        let mut b = OutDir::create(&dir, RunInfo::new("simulate --no-report", Some(2))).unwrap();
+        assert_eq!(b.previous().unwrap().run_id, ra.run_id);
+        // Before the new run writes anything, the old run's files are gone.
+        assert!(!dir.join("metrics.json").exists());
+        assert!(!dir.join("report/summary.json").exists());
+        let m: RunInfo =
+            serde_json::from_slice(&std::fs::read(dir.join(OutDir::MANIFEST)).unwrap()).unwrap();
+        assert!(!m.complete && m.files.is_empty() && m.seed == Some(2));
+        write(&mut b, "online.tum", "b");
+        let rb = b.finish().unwrap();
+        assert_eq!(rb.files, ["online.tum"]);
+        assert_eq!(
+            std::fs::read_to_string(dir.join("online.tum")).unwrap(),
+            "b"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+            "mine"
+        );
+    }
+
+    #[test]
+    fn resume_keeps_the_previous_files() {
+        let t = tempfile::tempdir().unwrap();
+        let mut a = OutDir::create(t.path(), RunInfo::new("experiment", Some(7))).unwrap();
+        write(&mut a, "mission_0.json", "0");
+        drop(a); // killed before finish: incomplete manifest
+        let mut b = OutDir::resume(t.path(), RunInfo::new("experiment --resume", Some(7))).unwrap();
+        assert!(!b.previous().unwrap().complete);
+        write(&mut b, "mission_1.json", "1");
+        let r = b.finish().unwrap();
+        assert_eq!(r.files, ["mission_0.json", "mission_1.json"]);
+        assert!(t.path().join("mission_0.json").exists());
+    }
+
+    #[test]
+    fn names_outside_the_folder_are_refused() {
+        let t = tempfile::tempdir().unwrap();
+        let mut d = OutDir::create(t.path(), RunInfo::new("x", None)).unwrap();
+        for bad in ["../x", "/etc/x", "", "a/../../b"] {
+            let e = d.write(bad, |_| Ok(())).unwrap_err();
+            assert!(matches!(e, Error::BadName { .. }), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_tampered_manifest_never_deletes_outside_the_folder() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        std::fs::create_dir(&dir).unwrap();
+        std::fs::write(t.path().join("precious"), "keep").unwrap();
+        let mut m = RunInfo::new("x", None);
+        m.files = vec!["../precious".into()];
+        std::fs::write(dir.join(OutDir::MANIFEST), serde_json::to_vec(&m).unwrap()).unwrap();
+        OutDir::create(&dir, RunInfo::new("y", None)).unwrap();
+        assert!(t.path().join("precious").exists());
+    }
+
+    #[test]
+    fn a_broken_manifest_is_reported() {
+        let t = tempfile::tempdir().unwrap();
+        std::fs::write(t.path().join(OutDir::MANIFEST), "not json").unwrap();
+        let e = OutDir::create(t.path(), RunInfo::new("x", None)).unwrap_err();
+        assert!(matches!(e, Error::Manifest { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_while_the_first_holds_the_folder() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = Arc::new(t.path().join("out"));
+        let first = OutDir::create(&*dir, RunInfo::new("simulate first", None)).unwrap();
+        let e = OutDir::create(&*dir, RunInfo::new("simulate second", None)).unwrap_err();
+        assert!(matches!(e, Error::Locked { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("simulate first") && msg.contains("another run"),
+            "{msg}"
+        );
+        drop(first);
+        OutDir::create(&*dir, RunInfo::new("simulate third", None)).unwrap();
+    }
+
+    #[test]
+    fn of_many_contending_threads_exactly_one_wins() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = Arc::new(t.path().join("out"));
+        let n = 6;
+        let start = Arc::new(Barrier::new(n));
+        let hold = Arc::new(Barrier::new(n));
+        let handles: Vec<_> = (0..n)
+            .map(|i| {
+                let (dir, start, hold) = (dir.clone(), start.clone(), hold.clone());
+                std::thread::spawn(move || {
+                    start.wait();
+                    let r = OutDir::create(&*dir, RunInfo::new(format!("run {i}"), None));
+                    let won = r.is_ok();
+                    if let Err(e) = &r {
+                        assert!(matches!(e, Error::Locked { .. }), "{e}");
+                    }
+                    // Hold the lock until everyone has tried.
+                    hold.wait();
+                    drop(r);
+                    won
+                })
+            })
+            .collect();
+        let wins = handles
+            .into_iter()
+            .map(|h| h.join().unwrap())
+            .filter(|&w| w)
+            .count();
+        assert_eq!(wins, 1);
+    }
+
+    /// Helper for the next test: run in a child process, it takes the folder named by
+    /// `OUTPUTS_LOCK_CHILD`, says so on stdout and holds it until killed.
+    #[test]
+    fn lock_holder_child() {
+        let Some(dir) = std::env::var_os("OUTPUTS_LOCK_CHILD") else {
+            return; // only meaningful as the child of the test below
+        };
+        let _d = OutDir::create(PathBuf::from(dir), RunInfo::new("child run", None)).unwrap();
+        println!("LOCKED");
+        std::io::stdout().flush().unwrap();
+        std::thread::sleep(std::time::Duration::from_secs(60));
+    }
+
+    #[test]
+    fn another_process_is_refused_and_a_killed_holder_releases_the_folder() {
+        use std::io::BufRead;
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "outdir::tests::lock_holder_child", "--nocapture"])
+            .env("OUTPUTS_LOCK_CHILD", &dir)
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let out = child.stdout.take().unwrap();
+        let locked = std::io::BufReader::new(out)
+            .lines()
+            .map_while(|l| l.ok())
+            .any(|l| l.contains("LOCKED"));
+        assert!(locked, "the child never took the lock");
+        let e = OutDir::create(&dir, RunInfo::new("parent run", None)).unwrap_err();
+        assert!(e.to_string().contains("child run"), "{e}");
+        child.kill().unwrap(); // SIGKILL: no destructor runs, the kernel drops the lock
+        child.wait().unwrap();
+        OutDir::create(&dir, RunInfo::new("parent run", None)).unwrap();
+    }
+}
