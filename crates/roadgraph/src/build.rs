@@ -127,22 +127,16 @@ pub fn build(raw: &RawOsm, opts: &BuildOptions, report: &mut BuildReport) -> Res
         vec![true; n]
     };
     // Projection centred on the kept nodes.
-    let mut b = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
-    for (i, &(lat, lon)) in ll.iter().enumerate() {
-        if keep[i] {
-            b = [b[0].min(lon), b[1].min(lat), b[2].max(lon), b[3].max(lat)];
-        }
+    // (the shortest arc of longitudes: data across the antimeridian is centred at ±180°).
+    let kept = || ll.iter().zip(&keep).filter(|(_, &k)| k).map(|(&p, _)| p);
+    let proj = LocalProjection::centred_on_points(kept()).unwrap_or(LocalProjection::new(0.0, 0.0));
+    let extent_m = proj.max_distance_m(kept());
+    if extent_m > crate::projection::MAX_EXTENT_M {
+        return Err(crate::Error::ExtentTooLarge {
+            extent_km: extent_m / 1000.0,
+            limit_km: crate::projection::MAX_EXTENT_M / 1000.0,
+        });
     }
-    let proj = if b[0].is_finite() {
-        LocalProjection::centred_on(b)
-    } else {
-        LocalProjection::new(0.0, 0.0)
-    };
     let xy: Vec<[f64; 2]> = ll
         .iter()
         .map(|&(lat, lon)| proj.forward(lat, lon))

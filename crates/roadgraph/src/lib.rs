@@ -96,9 +96,128 @@ pub struct LocalProjection {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Invalid input, with a message naming what and where.
-    #[error("{0}")]
-    Invalid(String),
+    /// An input refused before parsing (not a regular file, too large), or an output that
+    /// cannot be written safely (see the `outputs` crate).
+    #[error(transparent)]
+    File(#[from] outputs::Error),
+    /// An error about the contents of a file, with the file named.
+    #[error("{}: {source}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        #[source]
+        source: Box<Error>,
+    },
+    /// A profile name that is neither built in nor a rules file.
+    #[error("unknown profile `{name}` (expected drive, walk, all or a .toml rules file)")]
+    UnknownProfile {
+        /// The name given.
+        name: String,
+    },
+    /// A numeric option out of its range.
+    #[error("{option} must be {expected}, got {value}")]
+    BadOption {
+        /// The option (e.g. `densify step (m)`).
+        option: &'static str,
+        /// The value given.
+        value: f64,
+        /// The valid range, in words.
+        expected: &'static str,
+    },
+    /// An operation would allocate more than its limit.
+    #[error("{what} would make {count} {unit} (limit {limit})")]
+    TooLarge {
+        /// The operation.
+        what: String,
+        /// How many it would make.
+        count: u64,
+        /// Of what.
+        unit: &'static str,
+        /// The limit.
+        limit: u64,
+    },
+    /// Pruning dead ends removed every road.
+    #[error(
+        "pruning dead ends left no road: the graph ({nodes} nodes, {edges} edges) has no cycle"
+    )]
+    NoCycle {
+        /// Nodes of the graph.
+        nodes: usize,
+        /// Edges of the graph.
+        edges: usize,
+    },
+    /// A node with a NaN or infinite coordinate.
+    #[error("node {index} (osm id {osm_id}) has a non-finite coordinate")]
+    NonFiniteNode {
+        /// Index of the node.
+        index: usize,
+        /// Its OSM id.
+        osm_id: i64,
+    },
+    /// An edge whose end node does not exist.
+    #[error("edge {edge} ({u} -> {v}) references a node outside 0..{nodes}")]
+    EdgeNodeOutOfRange {
+        /// Index of the edge.
+        edge: usize,
+        /// Start node.
+        u: usize,
+        /// End node.
+        v: usize,
+        /// Number of nodes.
+        nodes: usize,
+    },
+    /// An edge with a length that is not finite and positive.
+    #[error("edge {edge} ({u} -> {v}, osm way {way:?}) has length {length_m} m; lengths must be finite and > 0")]
+    BadEdgeLength {
+        /// Index of the edge.
+        edge: usize,
+        /// Start node.
+        u: usize,
+        /// End node.
+        v: usize,
+        /// First OSM way of the edge.
+        way: Option<i64>,
+        /// The length.
+        length_m: f64,
+    },
+    /// An edge geometry with a NaN or infinite point.
+    #[error("edge {edge} has a non-finite geometry point")]
+    NonFiniteGeometry {
+        /// Index of the edge.
+        edge: usize,
+    },
+    /// Parameters of the synthetic city out of range.
+    #[error("synthetic city: {0}")]
+    SyntheticCity(&'static str),
+    /// CSV edge lists need their sibling nodes file, so they cannot be read from memory.
+    #[error("{}: CSV edge lists are read from files (they need the sibling nodes file)", path.display())]
+    CsvNeedsFiles {
+        /// The edges file.
+        path: PathBuf,
+    },
+    /// A graph whose node ids repeat cannot be written as a CSV edge list.
+    #[error("{}: node id {id} appears twice in the graph; cannot write a CSV edge list", path.display())]
+    DuplicateNodeIdOnWrite {
+        /// The output.
+        path: PathBuf,
+        /// The repeated id.
+        id: i64,
+    },
+    /// An output name with no supported extension.
+    #[error("{}: unknown output format (expected .geojson, .nav2.geojson or _edges.csv)", path.display())]
+    UnknownOutputFormat {
+        /// The output.
+        path: PathBuf,
+    },
+    /// Data spread too far for one local tangent-plane frame.
+    #[error("the data reaches {extent_km:.0} km from its centre; one local metric frame holds at most {limit_km:.0} km (crop the input)")]
+    ExtentTooLarge {
+        /// Largest distance of a point from the frame origin, km.
+        extent_km: f64,
+        /// The limit, km.
+        limit_km: f64,
+    },
     /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
@@ -190,9 +309,9 @@ impl Profile {
                 if p.extension().is_some_and(|e| e == "toml") || p.exists() {
                     Ok(Profile::Custom(Box::new(ProfileRules::from_toml_file(p)?)))
                 } else {
-                    Err(Error::Invalid(format!(
-                        "unknown profile `{other}` (expected drive, walk, all or a .toml rules file)"
-                    )))
+                    Err(Error::UnknownProfile {
+                        name: other.to_string(),
+                    })
                 }
             }
         }
@@ -365,10 +484,9 @@ fn build_from(
         },
         io::Format::Csv => match bytes {
             Some(_) => {
-                return Err(Error::Invalid(format!(
-                    "{}: CSV edge lists are read from files (they need the sibling nodes file)",
-                    path.display()
-                )))
+                return Err(Error::CsvNeedsFiles {
+                    path: path.to_path_buf(),
+                })
             }
             None => io::csv::read(path)?,
         },
@@ -411,10 +529,22 @@ fn build_from(
     Ok((g, report))
 }
 
+/// Name the file in errors that do not already name one.
 fn relabel(e: Error, path: &Path) -> Error {
     match e {
-        Error::Invalid(m) => Error::Invalid(format!("{}: {m}", path.display())),
-        other => other,
+        e @ (Error::File(_)
+        | Error::InFile { .. }
+        | Error::Io { .. }
+        | Error::Parse { .. }
+        | Error::NoRoads { .. }
+        | Error::UnknownFormat { .. }
+        | Error::CsvNeedsFiles { .. }
+        | Error::DuplicateNodeIdOnWrite { .. }
+        | Error::UnknownOutputFormat { .. }) => e,
+        other => Error::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(other),
+        },
     }
 }
 
@@ -425,11 +555,8 @@ impl RoadGraph {
     /// segment between its end nodes. The projection origin is the centre of the nodes'
     /// lat/lon box.
     pub fn new(nodes: Vec<Node>, edges: Vec<Edge>) -> Result<RoadGraph> {
-        let projection = if nodes.is_empty() {
-            LocalProjection::new(0.0, 0.0)
-        } else {
-            LocalProjection::centred_on(latlon_bbox(&nodes))
-        };
+        let projection = LocalProjection::centred_on_points(nodes.iter().map(|n| (n.lat, n.lon)))
+            .unwrap_or(LocalProjection::new(0.0, 0.0));
         Self::with_projection(nodes, edges, projection)
     }
 
@@ -441,33 +568,36 @@ impl RoadGraph {
     ) -> Result<RoadGraph> {
         for (i, n) in nodes.iter().enumerate() {
             if !(n.x_m.is_finite() && n.y_m.is_finite() && n.lat.is_finite() && n.lon.is_finite()) {
-                return Err(Error::Invalid(format!(
-                    "node {i} (osm id {}) has a non-finite coordinate",
-                    n.osm_id
-                )));
+                return Err(Error::NonFiniteNode {
+                    index: i,
+                    osm_id: n.osm_id,
+                });
             }
         }
         let n = nodes.len();
         for (i, e) in edges.iter_mut().enumerate() {
             if e.u >= n || e.v >= n {
-                return Err(Error::Invalid(format!(
-                    "edge {i} ({} -> {}) references a node outside 0..{n}",
-                    e.u, e.v
-                )));
+                return Err(Error::EdgeNodeOutOfRange {
+                    edge: i,
+                    u: e.u,
+                    v: e.v,
+                    nodes: n,
+                });
             }
             if !(e.length_m.is_finite() && e.length_m > 0.0) {
-                return Err(Error::Invalid(format!(
-                    "edge {i} ({} -> {}, osm way {:?}) has length {} m; lengths must be finite and > 0",
-                    e.u, e.v, e.osm_way_ids.first(), e.length_m
-                )));
+                return Err(Error::BadEdgeLength {
+                    edge: i,
+                    u: e.u,
+                    v: e.v,
+                    way: e.osm_way_ids.first().copied(),
+                    length_m: e.length_m,
+                });
             }
             if e.geometry
                 .iter()
                 .any(|p| !(p[0].is_finite() && p[1].is_finite()))
             {
-                return Err(Error::Invalid(format!(
-                    "edge {i} has a non-finite geometry point"
-                )));
+                return Err(Error::NonFiniteGeometry { edge: i });
             }
             if e.geometry.len() < 2 {
                 e.geometry = vec![

@@ -147,9 +147,11 @@ pub fn crop(g: &RoadGraph, bbox: [f64; 4]) -> RoadGraph {
 /// corresponds to OSMnx `tolerance=5`.
 pub fn consolidate(g: &RoadGraph, tolerance_m: f64) -> Result<RoadGraph> {
     if !(tolerance_m.is_finite() && tolerance_m >= 0.0) {
-        return Err(Error::Invalid(format!(
-            "consolidation tolerance must be a finite number >= 0 m, got {tolerance_m}"
-        )));
+        return Err(Error::BadOption {
+            option: "consolidation tolerance (m)",
+            value: tolerance_m,
+            expected: "a finite number >= 0",
+        });
     }
     let n = g.nodes.len();
     if tolerance_m == 0.0 || n == 0 {
@@ -252,15 +254,20 @@ pub const MAX_DENSIFY_PIECES: usize = 20_000_000;
 /// proportion to the polyline, so the total length is preserved exactly (to rounding).
 pub fn densify(g: &RoadGraph, max_m: f64) -> Result<RoadGraph> {
     if !(max_m.is_finite() && max_m > 0.0) {
-        return Err(Error::Invalid(format!(
-            "densify step must be a finite number > 0 m, got {max_m}"
-        )));
+        return Err(Error::BadOption {
+            option: "densify step (m)",
+            value: max_m,
+            expected: "a finite number > 0",
+        });
     }
     let total: f64 = g.edges.iter().map(|e| (e.length_m / max_m).ceil()).sum();
     if total > MAX_DENSIFY_PIECES as f64 {
-        return Err(Error::Invalid(format!(
-            "densifying into pieces of {max_m} m would make {total:.0} edges (limit {MAX_DENSIFY_PIECES})"
-        )));
+        return Err(Error::TooLarge {
+            what: format!("densifying into pieces of {max_m} m"),
+            count: total as u64,
+            unit: "edges",
+            limit: MAX_DENSIFY_PIECES as u64,
+        });
     }
     let mut nodes = g.nodes.clone();
     let mut edges = Vec::with_capacity(total as usize);
@@ -357,7 +364,7 @@ pub struct PruneReport {
 /// has few such stubs. Self-loops count 2 towards their node's degree, so a node whose only
 /// road is a loop is kept. Node and edge order is preserved (indices renumbered).
 ///
-/// Errors: [`Error::Invalid`] when nothing is left (the graph is a forest: it has no cycle).
+/// Errors: [`Error::NoCycle`] when nothing is left (the graph is a forest: it has no cycle).
 pub fn prune_dead_ends(g: &RoadGraph) -> Result<(RoadGraph, PruneReport)> {
     let n = g.nodes.len();
     let mut degree = vec![0usize; n];
@@ -394,11 +401,10 @@ pub fn prune_dead_ends(g: &RoadGraph) -> Result<(RoadGraph, PruneReport)> {
         }
     }
     if !edge_alive.iter().any(|&a| a) {
-        return Err(Error::Invalid(format!(
-            "pruning dead ends left no road: the graph ({} nodes, {} edges) has no cycle",
-            n,
-            g.edges.len()
-        )));
+        return Err(Error::NoCycle {
+            nodes: n,
+            edges: g.edges.len(),
+        });
     }
     let mut report = PruneReport {
         removed_nodes: node_alive.iter().filter(|&&a| !a).count(),

@@ -45,6 +45,50 @@ impl LocalProjection {
         Self::new((bbox[1] + bbox[3]) / 2.0, (bbox[0] + bbox[2]) / 2.0)
     }
 
+    /// A frame centred on points given as `(lat_deg, lon_deg)`: the middle of their latitude
+    /// range, and the middle of the shortest arc of longitudes that holds them all, so data
+    /// across the antimeridian (179.9° and −179.9°) is centred at ±180°, not at 0°. For data
+    /// that does not cross it this is the centre of the lat/lon box, exactly as
+    /// [`centred_on`](Self::centred_on). `None` for no points.
+    pub fn centred_on_points(points: impl IntoIterator<Item = (f64, f64)>) -> Option<Self> {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut lons = Vec::new();
+        for (lat, lon) in points {
+            lo = lo.min(lat);
+            hi = hi.max(lat);
+            lons.push(lon);
+        }
+        let n = lons.len();
+        if n == 0 {
+            return None;
+        }
+        lons.sort_by(f64::total_cmp);
+        // The largest gap between neighbouring longitudes (the gap across ±180° first, so a
+        // tie keeps the plain box) is where the data is not; the data is the rest.
+        let mut gap = (lons[0] + 360.0 - lons[n - 1], 0usize);
+        for i in 1..n {
+            let g = lons[i] - lons[i - 1];
+            if g > gap.0 {
+                gap = (g, i);
+            }
+        }
+        let (start, end) = if gap.1 == 0 {
+            (lons[0], lons[n - 1])
+        } else {
+            (lons[gap.1], lons[gap.1 - 1] + 360.0)
+        };
+        Some(Self::new((lo + hi) / 2.0, wrap_lon((start + end) / 2.0)))
+    }
+
+    /// Great-circle distance in metres from the origin to the farthest of `points`
+    /// (`(lat_deg, lon_deg)`), on OSMnx's sphere.
+    pub fn max_distance_m(&self, points: impl IntoIterator<Item = (f64, f64)>) -> f64 {
+        points
+            .into_iter()
+            .map(|(lat, lon)| haversine_m(self.origin_lat, self.origin_lon, lat, lon))
+            .fold(0.0, f64::max)
+    }
+
     /// WGS84 degrees → local `[x_m (east), y_m (north)]`.
     pub fn forward(&self, lat_deg: f64, lon_deg: f64) -> [f64; 2] {
         let p = ecef(lat_deg, lon_deg);
@@ -75,9 +119,23 @@ impl LocalProjection {
             lat += (ry / m_rad).to_degrees();
             lon += (rx / (n_rad * phi.cos().max(1e-9))).to_degrees();
         }
-        (lat, lon)
+        (lat, wrap_lon(lon))
     }
 }
+
+/// A longitude in degrees brought into [−180°, 180°]; values already there are unchanged.
+pub fn wrap_lon(lon_deg: f64) -> f64 {
+    if (-180.0..=180.0).contains(&lon_deg) || !lon_deg.is_finite() {
+        lon_deg
+    } else {
+        (lon_deg + 180.0).rem_euclid(360.0) - 180.0
+    }
+}
+
+/// Largest distance from the origin of a local frame, metres, that readers accept: at
+/// 1000 km the tangent plane's scale error `d² / (2R²)` reaches 1.2 %; a map that large
+/// is not one local frame.
+pub const MAX_EXTENT_M: f64 = 1_000_000.0;
 
 /// Great-circle distance in metres with OSMnx's sphere (R = 6 371 009 m), haversine formula.
 pub fn haversine_m(lat1: f64, lon1: f64, lat2: f64, lon2: f64) -> f64 {
@@ -172,6 +230,39 @@ mod tests {
             // 14.1 km from the origin: 1/cos(d/R) - 1 = 2.45 ppm.
             assert!((geo - 100.0).abs() < 3e-4, "{geo}");
         }
+    }
+
+    #[test]
+    fn a_frame_across_the_antimeridian_is_centred_at_180() {
+        let pts = [(-17.0, 179.9995), (-17.0005, -179.9995)];
+        let p = LocalProjection::centred_on_points(pts).unwrap();
+        assert!((p.origin_lon.abs() - 180.0).abs() < 1e-9, "{p:?}");
+        let a = p.forward(pts[0].0, pts[0].1);
+        let b = p.forward(pts[1].0, pts[1].1);
+        let plane = (a[0] - b[0]).hypot(a[1] - b[1]);
+        let geo = vincenty_m(pts[0].0, pts[0].1, pts[1].0, pts[1].1);
+        assert!((plane - geo).abs() < 1e-3, "{plane} vs {geo}");
+        assert!(plane < 200.0, "{plane}");
+        // The inverse lands on the same side of the globe, in range.
+        for (lat, lon) in pts {
+            let [x, y] = p.forward(lat, lon);
+            let (lat2, lon2) = p.inverse(x, y);
+            assert!(
+                (lat2 - lat).abs() < 1e-9 && (lon2 - lon).abs() < 1e-9,
+                "{lon2}"
+            );
+        }
+        assert!(p.max_distance_m(pts) < 100.0);
+    }
+
+    #[test]
+    fn ordinary_data_keeps_the_box_centre() {
+        let pts = [(47.1, 9.5), (47.2, 9.6), (47.15, 9.52)];
+        let p = LocalProjection::centred_on_points(pts).unwrap();
+        assert_eq!(p, LocalProjection::centred_on([9.5, 47.1, 9.6, 47.2]));
+        assert!(LocalProjection::centred_on_points([]).is_none());
+        assert!((wrap_lon(180.0005) + 179.9995).abs() < 1e-9);
+        assert_eq!(wrap_lon(-12.5), -12.5);
     }
 
     #[test]

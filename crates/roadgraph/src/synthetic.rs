@@ -158,10 +158,9 @@ pub fn generate_osm_xml(p: &CityParams) -> crate::Result<String> {
     use rand::{Rng, SeedableRng};
     use std::fmt::Write;
     if !(20..=20_000).contains(&p.intersections) {
-        return Err(crate::Error::Invalid(format!(
-            "synthetic city: intersections must be 20..=20000, got {}",
-            p.intersections
-        )));
+        return Err(crate::Error::SyntheticCity(
+            "intersections must be 20..=20000",
+        ));
     }
     if !(p.block_m.is_finite()
         && p.block_m >= 10.0
@@ -169,8 +168,8 @@ pub fn generate_osm_xml(p: &CityParams) -> crate::Result<String> {
         && p.jitter_m >= 0.0
         && p.jitter_m < p.block_m / 4.0)
     {
-        return Err(crate::Error::Invalid(
-            "synthetic city: block_m must be >= 10 m and 0 <= jitter_m < block_m / 4".into(),
+        return Err(crate::Error::SyntheticCity(
+            "block_m must be >= 10 m and 0 <= jitter_m < block_m / 4",
         ));
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(p.seed);

@@ -108,7 +108,8 @@ fn directory_and_unknown_extension() {
     );
     let e = load(fx("does_not_exist.osm"), &BuildOptions::default()).unwrap_err();
     assert!(
-        matches!(e, Error::Io { .. }) && e.to_string().contains("does_not_exist.osm"),
+        matches!(e, Error::File(outputs::Error::Io { .. }))
+            && e.to_string().contains("does_not_exist.osm"),
         "{e}"
     );
 }
@@ -169,4 +170,219 @@ fn nodes_after_ways_still_load() {
     std::fs::write(&p, out).unwrap();
     let g = load(&p, &BuildOptions::default()).unwrap();
     assert_eq!((g.nodes.len(), g.edges.len()), (5, 8));
+}
+
+/// Issue 17: `/dev/zero` given as `.osm`, `.osm.gz`, `.osm.pbf`, `.geojson` or a CSV edge
+/// list grew without bound; every reader now refuses a non-regular file before reading.
+#[cfg(unix)]
+#[test]
+fn a_device_is_refused_by_every_reader() {
+    let d = tempfile::tempdir().unwrap();
+    for name in [
+        "zero.osm",
+        "zero.osm.gz",
+        "zero.osm.pbf",
+        "zero.geojson",
+        "zero_edges.csv",
+    ] {
+        let link = d.path().join(name);
+        std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+        let e = load(&link, &BuildOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, Error::File(outputs::Error::NotRegular { .. })),
+            "{name}: {e}"
+        );
+        let s = e.to_string();
+        assert!(s.contains(name) && s.contains("character device"), "{s}");
+    }
+    // The format readers called directly refuse it too.
+    let link = d.path().join("zero.geojson");
+    assert!(roadgraph::io::geojson::read(&link).is_err());
+    let rules = Profile::Drive.rules();
+    let osm = d.path().join("zero.osm");
+    let e = roadgraph::osm::read(&osm, roadgraph::io::Format::OsmXml, &rules).unwrap_err();
+    assert!(e.to_string().contains("character device"), "{e}");
+}
+
+/// Issue 17: 2 MB of gzip (2 GiB of spaces) peaked at 2.1 GB: the XML parser buffers a
+/// whole text run. A run of more than 16 MiB without markup is now an error, long before
+/// the stream ends (here 64 MiB of spaces in 64 KiB of gzip).
+#[test]
+fn a_gzip_bomb_of_spaces_is_refused_early() {
+    use std::io::Write;
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("bomb.osm.gz");
+    let mut gz = flate2::write::GzEncoder::new(
+        std::fs::File::create(&p).unwrap(),
+        flate2::Compression::fast(),
+    );
+    gz.write_all(b"<?xml version=\"1.0\"?>\n<osm version=\"0.6\">")
+        .unwrap();
+    let spaces = vec![b' '; 1 << 20];
+    for _ in 0..64 {
+        gz.write_all(&spaces).unwrap();
+    }
+    gz.write_all(b"</osm>\n").unwrap();
+    gz.finish().unwrap();
+    assert!(std::fs::metadata(&p).unwrap().len() < 1 << 20);
+    let e = load(&p, &BuildOptions::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("bomb.osm.gz") && e.contains("no XML markup"),
+        "{e}"
+    );
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Issue 17: a node id defined twice kept the last definition silently (a 266.9 km edge
+/// appeared). Now an error naming the node and its position.
+#[test]
+fn a_duplicate_node_id_is_an_error() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "dup.osm",
+        r#"<?xml version="1.0"?>
+<osm version="0.6">
+ <node id="1" lat="48.0" lon="11.0"/>
+ <node id="2" lat="48.001" lon="11.0"/>
+ <node id="2" lat="50.4" lon="11.0"/>
+ <way id="10"><nd ref="1"/><nd ref="2"/><tag k="highway" v="residential"/></way>
+</osm>
+"#,
+    );
+    let e = load(&p, &BuildOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::Parse { .. }), "{e}");
+    let s = e.to_string();
+    assert!(
+        s.contains("dup.osm")
+            && s.contains("line 5")
+            && s.contains("node 2 is defined a second time"),
+        "{s}"
+    );
+}
+
+/// The same for PBF: the node blob of `tiny_grid.osm.pbf` appended a second time.
+#[test]
+fn a_duplicate_node_id_in_pbf_is_an_error() {
+    let bytes = std::fs::read(fx("tiny_grid.osm.pbf")).unwrap();
+    // Skip the OSMHeader blob: 4-byte length, BlobHeader, then `datasize` bytes.
+    let hlen = u32::from_be_bytes(bytes[..4].try_into().unwrap()) as usize;
+    let header = &bytes[4..4 + hlen];
+    let datasize = blob_datasize(header);
+    let first_end = 4 + hlen + datasize;
+    let mut dup = bytes.clone();
+    dup.extend_from_slice(&bytes[first_end..]);
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("dup.osm.pbf");
+    std::fs::write(&p, &dup).unwrap();
+    let s = load(&p, &BuildOptions::default()).unwrap_err().to_string();
+    assert!(
+        s.contains("dup.osm.pbf")
+            && s.contains("byte offset")
+            && s.contains("defined a second time"),
+        "{s}"
+    );
+}
+
+/// `datasize` (field 3) of a serialized `BlobHeader`.
+fn blob_datasize(h: &[u8]) -> usize {
+    fn varint(h: &[u8], i: &mut usize) -> u64 {
+        let mut v = 0;
+        for shift in (0..64).step_by(7) {
+            let b = h[*i];
+            *i += 1;
+            v |= u64::from(b & 0x7f) << shift;
+            if b & 0x80 == 0 {
+                break;
+            }
+        }
+        v
+    }
+    let mut i = 0;
+    while i < h.len() {
+        let key = varint(h, &mut i);
+        match (key >> 3, key & 7) {
+            (3, 0) => return varint(h, &mut i) as usize,
+            (_, 0) => {
+                varint(h, &mut i);
+            }
+            (_, 2) => {
+                let l = varint(h, &mut i) as usize;
+                i += l;
+            }
+            _ => panic!("unexpected wire type"),
+        }
+    }
+    panic!("no datasize")
+}
+
+/// Issue 17: a way crossing the antimeridian (lon 179.9995 → −179.9995) was projected to
+/// the other side of the globe. The frame is now centred on the shortest arc of longitudes.
+#[test]
+fn a_way_across_the_antimeridian_keeps_its_length_and_side() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "fiji.osm",
+        r#"<?xml version="1.0"?>
+<osm version="0.6">
+ <node id="1" lat="-16.8" lon="179.9995"/>
+ <node id="2" lat="-16.8" lon="-179.9995"/>
+ <node id="3" lat="-16.801" lon="-179.9995"/>
+ <way id="10"><nd ref="1"/><nd ref="2"/><nd ref="3"/><tag k="highway" v="residential"/></way>
+</osm>
+"#,
+    );
+    let mut opts = BuildOptions::default();
+    opts.simplify = false;
+    let g = load(&p, &opts).unwrap();
+    // 0.001° of longitude at 16.8° S is 106.6 m; 0.001° of latitude 110.6 m.
+    let total = g.total_length_m();
+    assert!((total - 217.2).abs() < 1.0, "{total}");
+    assert!(g.projection.origin_lon.abs() > 179.99, "{:?}", g.projection);
+    // Exported coordinates stay beside the antimeridian, in range.
+    let v = roadgraph::io::geojson::to_value(&g);
+    let text = v.to_string();
+    let back =
+        roadgraph::io::geojson::from_slice(&p.with_extension("geojson"), text.as_bytes()).unwrap();
+    assert!((back.total_length_m() - total).abs() < 1e-6);
+    for f in v["features"].as_array().unwrap() {
+        let c = &f["geometry"]["coordinates"];
+        let pts: Vec<&serde_json::Value> = match c[0].as_array() {
+            Some(_) if c[0][0].is_array() => c.as_array().unwrap().iter().collect(),
+            Some(_) => c.as_array().unwrap().iter().collect(),
+            None => vec![c],
+        };
+        for q in pts {
+            let lon = q[0].as_f64().unwrap();
+            assert!(lon.abs() > 179.99 && lon.abs() <= 180.0, "{lon} in {text}");
+        }
+    }
+}
+
+/// Data reaching farther than 1000 km from its centre cannot share one tangent plane.
+#[test]
+fn a_map_too_large_for_one_frame_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let p = write(
+        d.path(),
+        "wide.osm",
+        r#"<?xml version="1.0"?>
+<osm version="0.6">
+ <node id="1" lat="0.0" lon="0.0"/>
+ <node id="2" lat="0.0" lon="30.0"/>
+ <way id="10"><nd ref="1"/><nd ref="2"/><tag k="highway" v="residential"/></way>
+</osm>
+"#,
+    );
+    let s = load(&p, &BuildOptions::default()).unwrap_err().to_string();
+    assert!(
+        s.contains("wide.osm") && s.contains("one local metric frame"),
+        "{s}"
+    );
 }

@@ -35,6 +35,7 @@ pub fn pair_paths(path: &Path) -> Result<(PathBuf, PathBuf)> {
 type Reader<'a> = ::csv::Reader<Box<dyn std::io::Read + 'a>>;
 
 fn reader(path: &Path) -> Result<Reader<'static>> {
+    outputs::check_regular(path)?;
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     Ok(csv_reader(Box::new(f)))
 }
@@ -150,20 +151,8 @@ fn read_pair(mut er: Reader<'_>, ep: &Path, mut nr: Reader<'_>, np: &Path) -> Re
         }
         raw.push((id, lat, lon));
     }
-    let mut b = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
-    for &(_, lat, lon) in &raw {
-        b = [b[0].min(lon), b[1].min(lat), b[2].max(lon), b[3].max(lat)];
-    }
-    let proj = if raw.is_empty() {
-        LocalProjection::new(0.0, 0.0)
-    } else {
-        LocalProjection::centred_on(b)
-    };
+    let proj = super::frame_for(&np, raw.iter().map(|&(_, lat, lon)| (lat, lon)))?
+        .unwrap_or(LocalProjection::new(0.0, 0.0));
     let nodes: Vec<Node> = raw
         .iter()
         .map(|&(id, lat, lon)| {
@@ -225,10 +214,11 @@ fn read_pair(mut er: Reader<'_>, ep: &Path, mut nr: Reader<'_>, np: &Path) -> Re
 pub fn write(g: &RoadGraph, path: &Path) -> Result<Vec<PathBuf>> {
     let (ep, np) = pair_paths(path)?;
     let mut seen = std::collections::HashSet::new();
-    if !g.nodes.iter().all(|n| seen.insert(n.osm_id)) {
-        return Err(Error::Invalid(
-            "node ids are not unique; cannot write a CSV edge list".into(),
-        ));
+    if let Some(n) = g.nodes.iter().find(|n| !seen.insert(n.osm_id)) {
+        return Err(Error::DuplicateNodeIdOnWrite {
+            path: path.to_path_buf(),
+            id: n.osm_id,
+        });
     }
     let mut w = super::create(&np)?;
     let werr = |e: std::io::Error| Error::io(&np, e);

@@ -129,7 +129,7 @@ pub fn write_nav2(g: &RoadGraph, path: &Path) -> Result<()> {
 
 /// Read a GeoJSON graph (ours, Nav2 or generic lines), see the module docs.
 pub fn read(path: &Path) -> Result<RoadGraph> {
-    let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let text = outputs::read_regular(path, outputs::input::max_decompressed_bytes())?;
     from_slice(path, &text)
 }
 
@@ -241,12 +241,7 @@ fn read_ours(path: &Path, v: &Value, feats: &[Value]) -> Result<RoadGraph> {
         .iter()
         .map(|p| p.1)
         .chain(lines_raw.iter().flat_map(|l| l.1.iter().copied()));
-    let mut b = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
+    let mut ll = Vec::new();
     for [lon, lat] in all {
         if lat.abs() > 90.0 || lon.abs() > 180.0 {
             return Err(Error::parse(
@@ -255,14 +250,13 @@ fn read_ours(path: &Path, v: &Value, feats: &[Value]) -> Result<RoadGraph> {
                 format!("{lon},{lat} is not lon/lat in degrees"),
             ));
         }
-        b = [b[0].min(lon), b[1].min(lat), b[2].max(lon), b[3].max(lat)];
+        ll.push((lat, lon));
     }
     let proj = match v.get("osm_alc_origin").and_then(Value::as_array) {
         Some(o) if o.len() == 2 && o[0].is_f64() => {
             LocalProjection::new(o[0].as_f64().unwrap_or(0.0), o[1].as_f64().unwrap_or(0.0))
         }
-        _ if b[0].is_finite() => LocalProjection::centred_on(b),
-        _ => LocalProjection::new(0.0, 0.0),
+        _ => super::frame_for(path, ll.iter().copied())?.unwrap_or(LocalProjection::new(0.0, 0.0)),
     };
     let mut nodes = Vec::new();
     let mut by_id: HashMap<i64, usize> = HashMap::new();

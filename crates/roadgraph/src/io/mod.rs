@@ -23,13 +23,8 @@ pub enum Format {
 impl Format {
     /// Detect the format of `path`; errors for directories, missing files and unknown names.
     pub fn detect(path: &Path) -> Result<Format> {
-        let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-        if meta.is_dir() {
-            return Err(Error::Invalid(format!(
-                "{}: is a directory, expected a map file",
-                path.display()
-            )));
-        }
+        // A directory, a device such as /dev/zero or a FIFO is refused before any read.
+        outputs::check_regular(path)?;
         Self::from_name(path).ok_or_else(|| Error::UnknownFormat {
             path: path.to_path_buf(),
         })
@@ -72,11 +67,33 @@ pub fn write(g: &crate::RoadGraph, path: &Path) -> Result<Vec<std::path::PathBuf
     } else if name.ends_with(".csv") {
         csv::write(g, path)
     } else {
-        Err(Error::Invalid(format!(
-            "{}: unknown output format (expected .geojson, .nav2.geojson or _edges.csv)",
-            path.display()
-        )))
+        Err(Error::UnknownOutputFormat {
+            path: path.to_path_buf(),
+        })
     }
+}
+
+/// The local frame for points `(lat_deg, lon_deg)` read from `path` (centred on them, across
+/// the antimeridian too); refuses data reaching farther than
+/// [`crate::projection::MAX_EXTENT_M`] from the centre. `None` for no points.
+pub(crate) fn frame_for(
+    path: &Path,
+    points: impl Iterator<Item = (f64, f64)> + Clone,
+) -> Result<Option<crate::LocalProjection>> {
+    let Some(p) = crate::LocalProjection::centred_on_points(points.clone()) else {
+        return Ok(None);
+    };
+    let extent_m = p.max_distance_m(points);
+    if extent_m > crate::projection::MAX_EXTENT_M {
+        return Err(Error::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(Error::ExtentTooLarge {
+                extent_km: extent_m / 1000.0,
+                limit_km: crate::projection::MAX_EXTENT_M / 1000.0,
+            }),
+        });
+    }
+    Ok(Some(p))
 }
 
 pub(crate) fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {

@@ -167,6 +167,7 @@ fn par_blobs<T: Send, R: Read + Seek + Send>(
 
 /// Read the kept ways and their nodes' coordinates from a file.
 pub fn read(path: &Path, rules: &ProfileRules) -> Result<RawOsm> {
+    outputs::check_regular(path)?;
     let open = || {
         std::fs::File::open(path)
             .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
@@ -263,8 +264,17 @@ fn read_with<R: Read + Seek + Send>(
         Ok(out)
     })?;
     let mut coords = IdMap::with_capacity_and_hasher(needed.len(), Default::default());
-    for (_, p) in parts {
-        coords.extend(p);
+    for (off, p) in parts {
+        for (id, ll) in p {
+            // A node defined twice would silently move every edge through it.
+            if coords.insert(id, ll).is_some() {
+                return Err(Error::parse(
+                    path,
+                    format!("byte offset {off} (node {id})"),
+                    format!("node {id} is defined a second time; node ids must be unique"),
+                ));
+            }
+        }
     }
     raw.coords = coords;
     Ok(raw)

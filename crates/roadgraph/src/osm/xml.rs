@@ -8,28 +8,93 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 /// Open `path`, transparently decompressing gzip or bzip2 by their magic bytes.
+///
+/// Only regular files are read (a device such as `/dev/zero` is refused); a compressed
+/// stream is capped at [`outputs::input::max_decompressed_bytes`], and any stream fails once
+/// it runs [`MAX_MARKUP_GAP`] bytes without XML markup (see [`MarkupGuard`]).
 pub fn open_decompressed(path: &Path) -> Result<Box<dyn BufRead>> {
+    outputs::check_regular(path)?;
     let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut r = BufReader::with_capacity(1 << 16, f);
     let head = r.fill_buf().map_err(|e| Error::io(path, e))?;
     let inner: Box<dyn Read> = if head.starts_with(&[0x1f, 0x8b]) {
-        Box::new(flate2::bufread::MultiGzDecoder::new(r))
+        Box::new(outputs::LimitedReader::decompressed(
+            flate2::bufread::MultiGzDecoder::new(r),
+            path,
+        ))
     } else if head.starts_with(b"BZh") {
-        Box::new(bzip2::bufread::MultiBzDecoder::new(r))
+        Box::new(outputs::LimitedReader::decompressed(
+            bzip2::bufread::MultiBzDecoder::new(r),
+            path,
+        ))
     } else {
         Box::new(r)
     };
-    Ok(Box::new(BufReader::with_capacity(1 << 16, inner)))
+    Ok(Box::new(BufReader::with_capacity(
+        1 << 16,
+        MarkupGuard::new(inner),
+    )))
 }
 
-/// Decompress in-memory bytes (gzip/bzip2 by magic bytes, else plain).
-pub fn decompressed_bytes(bytes: &[u8]) -> Box<dyn BufRead + '_> {
-    if bytes.starts_with(&[0x1f, 0x8b]) {
-        Box::new(BufReader::new(flate2::bufread::MultiGzDecoder::new(bytes)))
+/// Decompress in-memory bytes (gzip/bzip2 by magic bytes, else plain), with the same
+/// limits as [`open_decompressed`]; `name` names them in errors.
+pub fn decompressed_bytes<'a>(bytes: &'a [u8], name: &Path) -> Box<dyn BufRead + 'a> {
+    let inner: Box<dyn Read + 'a> = if bytes.starts_with(&[0x1f, 0x8b]) {
+        Box::new(outputs::LimitedReader::decompressed(
+            flate2::bufread::MultiGzDecoder::new(bytes),
+            name,
+        ))
     } else if bytes.starts_with(b"BZh") {
-        Box::new(BufReader::new(bzip2::bufread::MultiBzDecoder::new(bytes)))
+        Box::new(outputs::LimitedReader::decompressed(
+            bzip2::bufread::MultiBzDecoder::new(bytes),
+            name,
+        ))
     } else {
         Box::new(bytes)
+    };
+    Box::new(BufReader::new(MarkupGuard::new(inner)))
+}
+
+/// Longest run of bytes without `<` or `>` that the XML reader accepts: 16 MiB. OSM XML
+/// has short elements (a tag value is at most 255 characters); the XML parser buffers a
+/// whole text or tag, so without this bound 2 GiB of spaces (a 2 MB gzip file) would be
+/// held in memory at once.
+pub const MAX_MARKUP_GAP: u64 = 16 << 20;
+
+/// A reader that fails once [`MAX_MARKUP_GAP`] bytes pass without a `<` or `>`.
+pub struct MarkupGuard<R> {
+    inner: R,
+    gap: u64,
+    offset: u64,
+}
+
+impl<R: Read> MarkupGuard<R> {
+    /// Guard `inner`.
+    pub fn new(inner: R) -> Self {
+        Self {
+            inner,
+            gap: 0,
+            offset: 0,
+        }
+    }
+}
+
+impl<R: Read> Read for MarkupGuard<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        let chunk = &buf[..n];
+        match memchr::memrchr2(b'<', b'>', chunk) {
+            Some(i) => self.gap = (n - 1 - i) as u64,
+            None => self.gap += n as u64,
+        }
+        self.offset += n as u64;
+        if self.gap > MAX_MARKUP_GAP {
+            return Err(std::io::Error::other(format!(
+                "no XML markup in the {} bytes before byte offset {}: not OSM XML (limit {MAX_MARKUP_GAP} bytes between tags)",
+                self.gap, self.offset
+            )));
+        }
+        Ok(n)
     }
 }
 
@@ -56,7 +121,7 @@ impl Source for FileSource<'_> {
 pub struct BytesSource<'a>(pub &'a [u8], pub &'a Path);
 impl Source for BytesSource<'_> {
     fn open(&self) -> Result<Box<dyn BufRead + '_>> {
-        Ok(decompressed_bytes(self.0))
+        Ok(decompressed_bytes(self.0, self.1))
     }
     fn name(&self) -> &Path {
         self.1
@@ -306,7 +371,13 @@ pub fn read_source(src: &dyn Source, rules: &ProfileRules) -> Result<RawOsm> {
                         format!("node {id} has lat/lon {lat},{lon} out of range"),
                     ));
                 }
-                coords.insert(id, (lat, lon));
+                // A node defined twice would silently move every edge through it.
+                if coords.insert(id, (lat, lon)).is_some() {
+                    return Err(p.err(
+                        at,
+                        format!("node {id} is defined a second time; node ids must be unique"),
+                    ));
+                }
             }
         }
         Ok(false)
