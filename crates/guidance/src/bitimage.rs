@@ -43,11 +43,12 @@ impl BitImage {
     /// Build from a row-major slice of booleans (`pixels.len() == width * height`).
     pub fn from_bools(width: usize, height: usize, pixels: &[bool]) -> Result<Self> {
         if pixels.len() != width * height {
-            return Err(Error::Invalid(format!(
-                "image of {width}x{height} needs {} pixels, got {}",
-                width * height,
-                pixels.len()
-            )));
+            return Err(Error::PixelCount {
+                width,
+                height,
+                needed: width * height,
+                got: pixels.len(),
+            });
         }
         let mut img = BitImage::new(width, height);
         for (i, &p) in pixels.iter().enumerate() {
@@ -174,7 +175,10 @@ impl BitImage {
     /// Parse a PBM image (plain `P1` or raw `P4`); 1 = foreground. `name` names the source
     /// in error messages.
     pub fn from_pbm(bytes: &[u8], name: &str) -> Result<Self> {
-        let bad = |msg: String| Error::Invalid(format!("{name}: {msg}"));
+        let bad = |message: String| Error::Pbm {
+            name: name.to_string(),
+            message,
+        };
         let mut pos = 0usize;
         // Read one whitespace-separated token, skipping `#` comments.
         let token = |pos: &mut usize| -> Option<(usize, usize)> {
@@ -226,6 +230,13 @@ impl BitImage {
                     bytes.len().saturating_sub(pos)
                 )));
             }
+            let end = pos + row_bytes * height;
+            if bytes.len() > end {
+                return Err(bad(format!(
+                    "{} bytes of data after the {width}x{height} image (byte {end} on): the header does not match the data",
+                    bytes.len() - end
+                )));
+            }
             for r in 0..height {
                 for c in 0..width {
                     let b = bytes[pos + r * row_bytes + c / 8];
@@ -262,16 +273,30 @@ impl BitImage {
                 pos += 1;
                 i += 1;
             }
+            // Only whitespace and comments may follow the pixels.
+            while pos < bytes.len() {
+                match bytes[pos] {
+                    b'#' => {
+                        while pos < bytes.len() && bytes[pos] != b'\n' {
+                            pos += 1;
+                        }
+                    }
+                    b if b.is_ascii_whitespace() => pos += 1,
+                    _ => {
+                        return Err(bad(format!(
+                            "data after the {width}x{height} pixels at byte {pos}: the header does not match the data"
+                        )))
+                    }
+                }
+            }
         }
         Ok(img)
     }
 
     /// Read a PBM file.
     pub fn read_pbm(path: &std::path::Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            source: e,
-        })?;
+        // 2^28 pixels as plain PBM is at most 2^29 bytes plus comments.
+        let bytes = outputs::read_regular(path, 1 << 30)?;
         Self::from_pbm(&bytes, &path.display().to_string())
     }
 
@@ -332,6 +357,40 @@ pub(crate) fn pseudo_random(w: usize, h: usize, seed: u64, density: u64) -> BitI
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 17: a PBM header of 10×10 with 400×400 data was accepted.
+    #[test]
+    fn pbm_header_smaller_than_the_data_is_an_error() {
+        let big = BitImage::new(400, 400);
+        let plain = big.to_pbm().replacen("400 400", "10 10", 1);
+        let e = BitImage::from_pbm(plain.as_bytes(), "clean.pbm").unwrap_err();
+        assert!(matches!(e, Error::Pbm { .. }), "{e}");
+        let s = e.to_string();
+        assert!(
+            s.contains("clean.pbm") && s.contains("does not match"),
+            "{s}"
+        );
+        let mut raw = b"P4\n10 10\n".to_vec();
+        raw.extend(std::iter::repeat_n(0u8, 50 * 400));
+        let s = BitImage::from_pbm(&raw, "raw.pbm").unwrap_err().to_string();
+        assert!(
+            s.contains("raw.pbm") && s.contains("bytes of data after"),
+            "{s}"
+        );
+        // Trailing whitespace and comments after plain pixels are fine.
+        let ok = format!("{}\n# end\n\n", BitImage::new(3, 2).to_pbm());
+        assert_eq!(
+            BitImage::from_pbm(ok.as_bytes(), "ok").unwrap(),
+            BitImage::new(3, 2)
+        );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_not_read_as_pbm() {
+        let e = BitImage::read_pbm(std::path::Path::new("/dev/zero")).unwrap_err();
+        assert!(e.to_string().contains("character device"), "{e}");
+    }
 
     #[test]
     fn pbm_roundtrip_plain_and_raw() {

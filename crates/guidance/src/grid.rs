@@ -88,22 +88,20 @@ impl Grid {
     pub fn new(params: GridParams, center: [f64; 2]) -> Result<Self> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !ok(params.size_m) || !ok(params.resolution_m) || params.decay_time_s.is_nan() {
-            return Err(Error::Invalid(format!(
-                "grid: size_m ({}) and resolution_m ({}) must be finite and > 0",
-                params.size_m, params.resolution_m
-            )));
+            return Err(Error::BadGridParams {
+                size_m: params.size_m,
+                resolution_m: params.resolution_m,
+            });
         }
         let n = (params.size_m / params.resolution_m).round() as usize;
         if n == 0 || n > 8192 {
-            return Err(Error::Invalid(format!(
-                "grid: {} cells per side (size_m / resolution_m) is out of range 1..=8192",
-                n
-            )));
+            return Err(Error::GridSize {
+                cells: n as u64,
+                limit: 8192,
+            });
         }
         if !center[0].is_finite() || !center[1].is_finite() {
-            return Err(Error::Invalid(format!(
-                "grid: centre {center:?} is not finite"
-            )));
+            return Err(Error::NonFiniteCentre(center));
         }
         let mut g = Grid {
             params,
@@ -124,7 +122,7 @@ impl Grid {
         let (w, h) = img.dimensions();
         let n = w.max(h) as usize;
         if n == 0 {
-            return Err(Error::Invalid("grid image has no pixels".into()));
+            return Err(Error::EmptyImage);
         }
         let params = GridParams {
             size_m: n as f64 * resolution_m,

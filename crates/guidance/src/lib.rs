@@ -35,13 +35,65 @@ pub use pipeline::{
 pub use score::ScoreMethod;
 pub use thin::ThinningTable;
 
-/// Errors of this crate.
+/// Errors of this crate; each names the input (file or parameter) at fault.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Invalid input, with a message naming what and where.
-    #[error("{0}")]
-    Invalid(String),
+    /// Grid size or resolution not finite and positive.
+    #[error("grid: size_m ({size_m}) and resolution_m ({resolution_m}) must be finite and > 0")]
+    BadGridParams {
+        /// The grid side, metres.
+        size_m: f64,
+        /// The cell size, metres.
+        resolution_m: f64,
+    },
+    /// A grid with too many cells per side.
+    #[error("grid: {cells} cells per side (size_m / resolution_m) is out of range 1..={limit}")]
+    GridSize {
+        /// Cells per side asked for.
+        cells: u64,
+        /// The largest accepted.
+        limit: u64,
+    },
+    /// A grid centre that is not finite.
+    #[error("grid: centre {0:?} is not finite")]
+    NonFiniteCentre([f64; 2]),
+    /// An image with no pixels.
+    #[error("grid image has no pixels")]
+    EmptyImage,
+    /// A pixel buffer that does not match the image size.
+    #[error("image of {width}x{height} needs {needed} pixels, got {got}")]
+    PixelCount {
+        /// Width.
+        width: usize,
+        /// Height.
+        height: usize,
+        /// `width * height`.
+        needed: usize,
+        /// Pixels given.
+        got: usize,
+    },
+    /// A malformed PBM file.
+    #[error("{name}: {message}")]
+    Pbm {
+        /// The file (or name of the bytes).
+        name: String,
+        /// What is wrong, with the byte offset.
+        message: String,
+    },
+    /// An image could not be encoded.
+    #[error("{path}: {source}")]
+    Image {
+        /// The output file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: image::ImageError,
+    },
+    /// An input refused before reading (not a regular file, too large), or an output that
+    /// could not be written safely.
+    #[error(transparent)]
+    File(#[from] outputs::Error),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {

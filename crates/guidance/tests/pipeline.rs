@@ -180,3 +180,37 @@ fn tiny_road_and_degenerate_grids_keep_the_osm_waypoint() {
     assert_eq!(a.source, ChoiceSource::Exit, "{:?}", a.reason);
     assert_eq!(b.source, ChoiceSource::Exit, "{:?}", b.reason);
 }
+
+/// Issue 17: `guide clean.pbm --robot 3e8,0` (and `--osm 1e9,0`) spun at 100 % CPU inside
+/// the line drawing of `render`: pixel coordinates saturated to 2^31 before drawing. Lines
+/// are now clipped to the picture and far markers skipped; the pictures still show the
+/// visible part.
+#[test]
+fn rendering_far_away_poses_finishes_and_draws_the_visible_part() {
+    let grid = t_junction();
+    for (robot, osm) in [
+        ([3e8, 0.0], [0.0, 15.0]),
+        ([0.0, 0.0], [1e9, 0.0]),
+        ([-3e8, 2e8], [1e9, -1e9]),
+    ] {
+        let mut g = Guidance::new(GuidanceParams::default());
+        let pose = RobotPose::new(robot[0], robot[1], 0.3);
+        let (choice, stages) = g.step_with_stages(&grid, pose, osm, 0.0);
+        let Some(stages) = stages else {
+            continue;
+        };
+        let pics = guidance::render::render(&grid, &stages, &choice, pose, osm);
+        assert_eq!(pics.len(), 7);
+        assert_eq!(pics[6].1.dimensions(), (400, 400));
+    }
+    // A robot in the picture and a waypoint 1e9 m east: the chosen-waypoint line is drawn
+    // up to the picture's edge.
+    let mut g = Guidance::new(GuidanceParams::default());
+    let pose = RobotPose::new(0.0, 0.0, 0.0);
+    let (mut choice, stages) = g.step_with_stages(&grid, pose, [30.0, 0.0], 0.0);
+    choice.waypoint = [1e9, 0.0];
+    let pics = guidance::render::render(&grid, &stages.unwrap(), &choice, pose, [1e9, 0.0]);
+    let way = &pics[6].1;
+    let yellow = image::Rgb([240, 220, 0]);
+    assert_eq!(*way.get_pixel(399, 200), yellow);
+}
