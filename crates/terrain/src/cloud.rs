@@ -138,7 +138,8 @@ impl Format {
 pub fn read_any(path: impl AsRef<Path>) -> Result<Cloud> {
     let path = path.as_ref();
     let format = Format::from_path(path)?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    // Regular files only (no /dev/zero), held in memory whole: capped like decompressed input.
+    let bytes = outputs::read_regular(path, outputs::input::max_decompressed_bytes())?;
     parse(&bytes, format, path)
 }
 
@@ -176,16 +177,23 @@ fn parse_float_records(bytes: &[u8], stride: usize, source: &Path) -> Result<Vec
         .collect())
 }
 
-/// Writes points as a KITTI `.bin` (f32 x, y, z, intensity). Coordinates are narrowed to f32.
-pub fn write_kitti_bin(path: impl AsRef<Path>, points: &[Point]) -> Result<()> {
-    let path = path.as_ref();
+/// KITTI `.bin` records (f32 x, y, z, intensity) of points, unchecked.
+fn kitti_bytes(points: &[Point]) -> Vec<u8> {
     let mut buf = Vec::with_capacity(points.len() * 16);
     for p in points {
         for v in [p.x as f32, p.y as f32, p.z as f32, p.intensity] {
             buf.extend_from_slice(&v.to_le_bytes());
         }
     }
-    std::fs::write(path, buf).map_err(|e| Error::io(path, e))
+    buf
+}
+
+/// Writes points as a KITTI `.bin` (f32 x, y, z, intensity). Coordinates are narrowed to f32.
+pub fn write_kitti_bin(path: impl AsRef<Path>, points: &[Point]) -> Result<()> {
+    let path = path.as_ref();
+    let buf = kitti_bytes(points);
+    check_finite(points, path)?;
+    Ok(outputs::write_bytes_atomic(path, &buf)?)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -601,7 +609,8 @@ pub fn write_pcd(path: impl AsRef<Path>, points: &[Point], binary: bool) -> Resu
             let _ = writeln!(buf, "{} {} {} {}", p.x, p.y, p.z, p.intensity);
         }
     }
-    std::fs::write(path, buf).map_err(|e| Error::io(path, e))
+    check_finite(points, path)?;
+    Ok(outputs::write_bytes_atomic(path, &buf)?)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -614,14 +623,16 @@ pub fn write_ply(path: impl AsRef<Path>, points: &[Point], labels: Option<&[Labe
     let path = path.as_ref();
     if let Some(l) = labels {
         if l.len() != points.len() {
-            return Err(Error::Invalid(format!(
-                "write_ply {}: {} labels for {} points",
-                path.display(),
-                l.len(),
-                points.len()
-            )));
+            return Err(Error::LabelCount {
+                path: path.to_path_buf(),
+                labels: l.len(),
+                points: points.len(),
+            });
         }
     }
+    // Never write NaN points: a reader would refuse them (issue 17: `terrain synth
+    // --height-m NaN` wrote them).
+    check_finite(points, path)?;
     let mut buf = Vec::with_capacity(points.len() * 29 + 256);
     let _ = write!(
         buf,
@@ -638,8 +649,7 @@ pub fn write_ply(path: impl AsRef<Path>, points: &[Point], labels: Option<&[Labe
             buf.push(l[i] as u8);
         }
     }
-    let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    f.write_all(&buf).map_err(|e| Error::io(path, e))
+    Ok(outputs::write_bytes_atomic(path, &buf)?)
 }
 
 /// Parses a PLY file whose first element is `vertex` with scalar properties (ascii or
@@ -824,12 +834,12 @@ mod tests {
         let p = dir.path().join("nan.bin");
         let mut pts = sample();
         pts[7].y = f64::NAN;
-        write_kitti_bin(&p, &pts).unwrap();
+        std::fs::write(&p, kitti_bytes(&pts)).unwrap();
         let e = read_any(&p).unwrap_err().to_string();
         assert!(e.contains("nan.bin") && e.contains("point 7"), "{e}");
         pts[7].y = 0.0;
         pts[3].intensity = f32::INFINITY;
-        write_kitti_bin(&p, &pts).unwrap();
+        std::fs::write(&p, kitti_bytes(&pts)).unwrap();
         assert!(read_any(&p).unwrap_err().to_string().contains("point 3"));
         let e = dir.path().join("empty.bin");
         std::fs::write(&e, b"").unwrap();
@@ -1008,5 +1018,42 @@ mod tests {
         assert!(read_any("x.laz").is_err());
         let e = read_any("/nonexistent/dir/x.bin").unwrap_err().to_string();
         assert!(e.contains("/nonexistent/dir/x.bin"), "{e}");
+    }
+
+    /// Issue 17: `terrain synth --height-m NaN` wrote NaN points; writers now refuse them.
+    #[test]
+    fn writers_refuse_non_finite_points() {
+        let d = tempfile::tempdir().unwrap();
+        let pts = [
+            Point::new(0.0, 0.0, 0.0, 1.0),
+            Point::new(1.0, f64::NAN, 0.0, 1.0),
+        ];
+        for name in ["x.ply", "x.pcd", "x.bin"] {
+            let p = d.path().join(name);
+            let e = match name {
+                "x.ply" => write_ply(&p, &pts, None),
+                "x.pcd" => write_pcd(&p, &pts, true),
+                _ => write_kitti_bin(&p, &pts),
+            }
+            .unwrap_err()
+            .to_string();
+            assert!(
+                e.contains(name) && e.contains("point 1 is not finite"),
+                "{e}"
+            );
+            assert!(!p.exists(), "{name} was written");
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_not_read_as_a_cloud() {
+        let d = tempfile::tempdir().unwrap();
+        for name in ["zero.bin", "zero.las", "zero.pcd", "zero.ply"] {
+            let link = d.path().join(name);
+            std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+            let e = read_any(&link).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains("character device"), "{e}");
+        }
     }
 }

@@ -77,14 +77,14 @@ impl VoxelSpec {
             Some((m, v)) => (m.trim().to_ascii_lowercase(), v.trim()),
             None => ("cube".to_string(), s.trim()),
         };
-        let size_m: f64 = size.parse().map_err(|_| {
-            Error::Invalid(format!("voxel `{s}`: `{size}` is not a size in metres"))
-        })?;
+        let size_m: f64 = size
+            .parse()
+            .map_err(|_| Error::Voxel(format!("voxel `{s}`: `{size}` is not a size in metres")))?;
         let spec = match mode.as_str() {
             "cube" => VoxelSpec::cube(size_m),
             "column" | "col" => VoxelSpec::column(size_m),
             other => {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Voxel(format!(
                     "voxel `{s}`: mode `{other}` is neither `cube` nor `column`"
                 )))
             }
@@ -96,7 +96,7 @@ impl VoxelSpec {
     /// Rejects a non-finite or non-positive size.
     pub fn validate(&self) -> Result<()> {
         if !(self.size_m.is_finite() && self.size_m > 0.0) {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Voxel(format!(
                 "voxel size {} m must be finite and > 0",
                 self.size_m
             )));
@@ -294,7 +294,7 @@ impl FeatureSet {
 pub fn features(points: &[Point], spec: &VoxelSpec) -> Result<FeatureSet> {
     spec.validate()?;
     if points.is_empty() {
-        return Err(Error::Invalid("features: the point cloud is empty".into()));
+        return Err(Error::EmptyCloud("features"));
     }
     crate::cloud::check_finite(points, std::path::Path::new("<features input>"))?;
     let keys: Vec<[i64; 3]> = points

@@ -423,23 +423,23 @@ impl RandomForest {
         on_tree: impl Fn(usize) + Sync,
     ) -> Result<RandomForest> {
         if x.is_empty() {
-            return Err(Error::Invalid("forest fit: no training rows".into()));
+            return Err(Error::Training("forest fit: no training rows".into()));
         }
         if x.len() != y.len() {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Training(format!(
                 "forest fit: {} rows but {} labels",
                 x.len(),
                 y.len()
             )));
         }
         if x.len() >= (1usize << 31) {
-            return Err(Error::Invalid("forest fit: more than 2^31 rows".into()));
+            return Err(Error::Training("forest fit: more than 2^31 rows".into()));
         }
         if params.n_trees == 0 {
-            return Err(Error::Invalid("forest fit: n_trees must be ≥ 1".into()));
+            return Err(Error::Training("forest fit: n_trees must be ≥ 1".into()));
         }
         if let Some(i) = x.iter().position(|r| r.iter().any(|v| !v.is_finite())) {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Training(format!(
                 "forest fit: row {i} has a non-finite feature {:?}",
                 x[i]
             )));
@@ -470,7 +470,7 @@ impl RandomForest {
             }
             ClassWeight::Manual(w) => {
                 if w.iter().any(|v| !v.is_finite() || *v < 0.0) {
-                    return Err(Error::Invalid(format!(
+                    return Err(Error::Training(format!(
                         "forest fit: class weights {w:?} must be finite and ≥ 0"
                     )));
                 }
@@ -729,8 +729,7 @@ impl RandomForest {
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
         let mut out = MODEL_MAGIC.to_vec();
         out.extend_from_slice(&MODEL_VERSION.to_le_bytes());
-        let body = postcard::to_stdvec(self)
-            .map_err(|e| Error::Invalid(format!("model serialisation failed: {e}")))?;
+        let body = postcard::to_stdvec(self).map_err(Error::Serialize)?;
         out.extend_from_slice(&body);
         Ok(out)
     }
@@ -763,13 +762,13 @@ impl RandomForest {
     /// Writes the model to `path`.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_bytes()?).map_err(|e| Error::io(path, e))
+        Ok(outputs::write_bytes_atomic(path, &self.to_bytes()?)?)
     }
 
     /// Reads a model from `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<RandomForest> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = outputs::read_regular(path, outputs::input::max_decompressed_bytes())?;
         Self::from_bytes(&bytes, path)
     }
 
@@ -778,18 +777,18 @@ impl RandomForest {
     /// loop on a corrupt file).
     fn check(&self) -> Result<()> {
         if self.trees.is_empty() {
-            return Err(Error::Invalid("the forest has no trees".into()));
+            return Err(Error::Model("the forest has no trees".into()));
         }
         for (ti, t) in self.trees.iter().enumerate() {
             if t.nodes.is_empty() || t.values.len() != t.nodes.len() {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Model(format!(
                     "tree {ti}: {} nodes, {} values",
                     t.nodes.len(),
                     t.values.len()
                 )));
             }
             if t.depth >= t.nodes.len() {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Model(format!(
                     "tree {ti}: depth {} with {} nodes",
                     t.depth,
                     t.nodes.len()
@@ -801,14 +800,14 @@ impl RandomForest {
                 if !n.is_leaf(i)
                     && (c <= i || c + 1 >= t.nodes.len() || f >= N_FEATURES || n.threshold.is_nan())
                 {
-                    return Err(Error::Invalid(format!(
+                    return Err(Error::Model(format!(
                         "tree {ti} node {i}: child {c}, feature {f}, threshold {}",
                         n.threshold
                     )));
                 }
             }
             if t.values.iter().flatten().any(|v| !v.is_finite()) {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Model(format!(
                     "tree {ti}: non-finite leaf probability"
                 )));
             }

@@ -93,9 +93,49 @@ impl Label {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Invalid input, with a message naming what and where.
+    /// A voxel specification that does not parse or is out of range.
     #[error("{0}")]
-    Invalid(String),
+    Voxel(String),
+    /// An empty point cloud where points are needed.
+    #[error("{0}: the point cloud is empty")]
+    EmptyCloud(&'static str),
+    /// Training data or parameters of the forest that cannot be fitted.
+    #[error("{0}")]
+    Training(String),
+    /// A forest that is not a valid model (no trees, bad node links, non-finite leaves).
+    #[error("invalid model: {0}")]
+    Model(String),
+    /// The model could not be serialised.
+    #[error("model serialisation failed: {0}")]
+    Serialize(#[from] postcard::Error),
+    /// Sub-map parameters or frames out of range.
+    #[error("{0}")]
+    SubMap(String),
+    /// A synthetic scene or pose that cannot be built.
+    #[error("{0}")]
+    Synthetic(String),
+    /// A NaN or infinite value where a finite one is needed (`what` names it).
+    #[error("{what} = {value} is not a finite number")]
+    NonFinite {
+        /// The quantity (e.g. `sensor height (m)`).
+        what: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// Point labels that do not match the points.
+    #[error("{}: {labels} labels for {points} points", path.display())]
+    LabelCount {
+        /// The output.
+        path: PathBuf,
+        /// Labels given.
+        labels: usize,
+        /// Points given.
+        points: usize,
+    },
+    /// An input refused before reading (not a regular file, too large), or an output that
+    /// could not be written safely (see the `outputs` crate).
+    #[error(transparent)]
+    File(#[from] outputs::Error),
     /// An I/O error on a file.
     #[error("{}: {source}", path.display())]
     Io {
@@ -126,12 +166,6 @@ pub enum Error {
 }
 
 impl Error {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Error {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
-    }
     pub(crate) fn format(path: impl Into<PathBuf>, message: impl Into<String>) -> Error {
         Error::Format {
             path: path.into(),

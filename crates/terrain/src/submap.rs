@@ -73,7 +73,7 @@ impl SubMapParams {
     pub fn validate(&self) -> Result<()> {
         self.voxel.validate()?;
         let bad =
-            |what: &str, v: f64| Err(Error::Invalid(format!("sub-map: {what} = {v} is invalid")));
+            |what: &str, v: f64| Err(Error::SubMap(format!("sub-map: {what} = {v} is invalid")));
         if self.decay_s.is_nan() || self.decay_s <= 0.0 {
             return bad("decay_s", self.decay_s);
         }
@@ -579,7 +579,7 @@ impl SubMap {
         time_s: f64,
     ) -> Result<FusedFrame> {
         if !time_s.is_finite() || time_s < self.time_s {
-            return Err(Error::Invalid(format!(
+            return Err(Error::SubMap(format!(
                 "sub-map insert: time {time_s} s is not finite or earlier than the previous frame ({} s)",
                 self.time_s
             )));
@@ -592,12 +592,12 @@ impl SubMap {
                 .iter()
                 .all(|v| v.is_finite()))
         {
-            return Err(Error::Invalid(
+            return Err(Error::SubMap(
                 "sub-map insert: the pose is not finite".into(),
             ));
         }
         if points.len() > u32::MAX as usize {
-            return Err(Error::Invalid(format!(
+            return Err(Error::SubMap(format!(
                 "sub-map insert: {} points in one frame (at most 2^32 - 1)",
                 points.len()
             )));
@@ -650,7 +650,7 @@ impl SubMap {
             self.scratch = work;
             // Names the first bad point.
             crate::cloud::check_finite(points, std::path::Path::new("<sub-map frame>"))?;
-            return Err(Error::Invalid("sub-map insert: non-finite point".into()));
+            return Err(Error::SubMap("sub-map insert: non-finite point".into()));
         }
         let blocks: Vec<[Vec<u32>; SHARDS]> = blocks.into_iter().flatten().collect();
         self.time_s = time_s;

@@ -358,20 +358,20 @@ impl Scene {
     /// Errors on a road with fewer than two vertices, a non-finite vertex or a width ≤ 0.
     pub fn from_roads(roads: &[RoadSpec], params: &SceneParams, seed: u64) -> Result<Scene> {
         if roads.is_empty() {
-            return Err(Error::Invalid("synthetic scene: no roads".into()));
+            return Err(Error::Synthetic("synthetic scene: no roads".into()));
         }
         let mut segments = Vec::new();
         let mut reach: f64 = 0.0;
         for (ri, r) in roads.iter().enumerate() {
             if r.points.len() < 2 || !(r.width_m.is_finite() && r.width_m > 0.0) {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Synthetic(format!(
                     "synthetic scene: road {ri} needs ≥ 2 vertices and a width > 0 (has {} vertices, width {} m)",
                     r.points.len(),
                     r.width_m
                 )));
             }
             if r.points.iter().flatten().any(|v| !v.is_finite()) {
-                return Err(Error::Invalid(format!(
+                return Err(Error::Synthetic(format!(
                     "synthetic scene: road {ri} has a non-finite vertex"
                 )));
             }
@@ -769,8 +769,17 @@ impl Scene {
         lateral_m: f64,
         height_m: f64,
     ) -> Result<Isometry3<f64>> {
+        for (what, value) in [
+            ("arc length along the road (m)", s_m),
+            ("lateral offset (m)", lateral_m),
+            ("sensor height (m)", height_m),
+        ] {
+            if !value.is_finite() {
+                return Err(Error::NonFinite { what, value });
+            }
+        }
         let r = self.roads.get(road).ok_or_else(|| {
-            Error::Invalid(format!(
+            Error::Synthetic(format!(
                 "synthetic scene: no road {road} (has {})",
                 self.roads.len()
             ))
@@ -791,7 +800,7 @@ impl Scene {
             }
             acc += l;
         }
-        Err(Error::Invalid(format!(
+        Err(Error::Synthetic(format!(
             "synthetic scene: road {road} has no length"
         )))
     }
@@ -1342,5 +1351,21 @@ mod tests {
                 assert!((q.z - z).abs() < 0.15, "asphalt point {q:?} vs ground {z}");
             }
         }
+    }
+
+    /// Issue 17: `terrain synth --height-m NaN` wrote NaN points; the pose is refused.
+    #[test]
+    fn a_non_finite_pose_is_refused() {
+        let scene = Scene::demo(1);
+        for (s, l, h) in [
+            (40.0, 0.0, f64::NAN),
+            (f64::INFINITY, 0.0, 1.0),
+            (40.0, f64::NEG_INFINITY, 1.0),
+        ] {
+            let e = scene.pose_on_road(0, s, l, h).unwrap_err();
+            assert!(matches!(e, Error::NonFinite { .. }), "{e}");
+            assert!(e.to_string().contains("is not a finite number"), "{e}");
+        }
+        assert!(scene.pose_on_road(0, 40.0, 0.0, 1.0).is_ok());
     }
 }
