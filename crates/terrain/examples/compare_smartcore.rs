@@ -61,7 +61,13 @@ fn compare(name: &str, s: &Split) {
 }
 
 fn main() {
-    let data = std::path::Path::new("/work/shared/data/lidar/las");
+    // The data folder: `--data DIR`, else $OSM_ALC_DATA, else ../shared/data.
+    let args: Vec<String> = std::env::args().collect();
+    let root = match args.iter().position(|a| a == "--data") {
+        Some(i) => std::path::PathBuf::from(&args[i + 1..].first().expect("--data DIR")),
+        None => testdata::data_dir("lidar/las").expect("no data folder (use --data DIR)"),
+    };
+    let data = &root.join("lidar/las");
     println!("| data | train / test rows | accuracy | fit (2 threads for ours) | predict |\n|---|---|---|---|---|");
     for voxel in [VoxelSpec::cube(0.2), VoxelSpec::column(1.0)] {
         let mut s = Split::default();

@@ -12,7 +12,12 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let reps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let voxel = VoxelSpec::parse(args.get(2).map(String::as_str).unwrap_or("cube:0.2")).unwrap();
-    let data = std::path::Path::new("/work/shared/data/lidar");
+    // The data folder: `--data DIR`, else $OSM_ALC_DATA, else ../shared/data.
+    let root = match args.iter().position(|a| a == "--data") {
+        Some(i) => std::path::PathBuf::from(&args[i + 1..].first().expect("--data DIR")),
+        None => testdata::data_dir("lidar").expect("no data folder (use --data DIR)"),
+    };
+    let data = &root.join("lidar");
     let las: Vec<_> = [
         "pdal_4_6_crop.las",
         "pdal_hexbin-crop.las",

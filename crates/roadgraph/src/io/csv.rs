@@ -226,7 +226,7 @@ pub fn write(g: &RoadGraph, path: &Path) -> Result<Vec<PathBuf>> {
     for n in &g.nodes {
         writeln!(w, "{},{},{}", n.osm_id, n.lat, n.lon).map_err(werr)?;
     }
-    w.flush().map_err(werr)?;
+    w.commit()?;
     let mut w = super::create(&ep)?;
     let werr = |e: std::io::Error| Error::io(&ep, e);
     writeln!(w, "u,v,length_m").map_err(werr)?;
@@ -238,6 +238,6 @@ pub fn write(g: &RoadGraph, path: &Path) -> Result<Vec<PathBuf>> {
         )
         .map_err(werr)?;
     }
-    w.flush().map_err(werr)?;
+    w.commit()?;
     Ok(vec![ep, np])
 }

@@ -18,7 +18,6 @@
 use crate::{polyline_length, Edge, Error, LocalProjection, Node, Result, RoadGraph};
 use serde_json::{json, Map, Value};
 use std::collections::HashMap;
-use std::io::Write;
 use std::path::Path;
 
 fn parse_err(path: &Path, e: &serde_json::Error) -> Error {
@@ -34,7 +33,7 @@ pub fn write(g: &RoadGraph, path: &Path) -> Result<()> {
     let mut w = super::create(path)?;
     let v = to_value(g);
     serde_json::to_writer(&mut w, &v).map_err(|e| Error::io(path, e.into()))?;
-    w.flush().map_err(|e| Error::io(path, e))
+    Ok(w.commit()?)
 }
 
 /// Our GeoJSON as a value.
@@ -124,7 +123,7 @@ pub fn write_nav2(g: &RoadGraph, path: &Path) -> Result<()> {
     });
     let mut w = super::create(path)?;
     serde_json::to_writer(&mut w, &v).map_err(|e| Error::io(path, e.into()))?;
-    w.flush().map_err(|e| Error::io(path, e))
+    Ok(w.commit()?)
 }
 
 /// Read a GeoJSON graph (ours, Nav2 or generic lines), see the module docs.

@@ -96,8 +96,7 @@ pub(crate) fn frame_for(
     Ok(Some(p))
 }
 
-pub(crate) fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
-    std::fs::File::create(path)
-        .map(std::io::BufWriter::new)
-        .map_err(|e| Error::io(path, e))
+/// A buffered output written atomically (visible only after `commit`).
+pub(crate) fn create(path: &Path) -> Result<outputs::AtomicFile> {
+    Ok(outputs::AtomicFile::create(path)?)
 }
