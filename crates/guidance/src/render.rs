@@ -140,7 +140,18 @@ fn marker_radius(grid: &Grid) -> i32 {
     (grid.side_cells() as i32 / 60).max(3)
 }
 
-/// The seven pictures of a frame, named `01_grid` … `07_waypoint`.
+/// The names of the seven pictures of a frame, in order.
+pub const STAGES: [&str; 7] = [
+    "01_grid",
+    "02_closed",
+    "03_opened",
+    "04_skeleton",
+    "05_hull",
+    "06_exits",
+    "07_waypoint",
+];
+
+/// The seven pictures of a frame, named as [`STAGES`].
 pub fn render(
     grid: &Grid,
     stages: &Stages,
@@ -201,15 +212,16 @@ pub fn render(
     let cp = px(grid, choice.waypoint);
     line(&mut way, rp, cp, CHOSEN);
     filled_circle(&mut way, cp, rad, CHOSEN);
-    vec![
-        ("01_grid", grid_rgb),
-        ("02_closed", binary(&stages.closed)),
-        ("03_opened", binary(&stages.opened)),
-        ("04_skeleton", skel),
-        ("05_hull", hull),
-        ("06_exits", exits),
-        ("07_waypoint", way),
-    ]
+    let pics = [
+        grid_rgb,
+        binary(&stages.closed),
+        binary(&stages.opened),
+        skel,
+        hull,
+        exits,
+        way,
+    ];
+    STAGES.into_iter().zip(pics).collect()
 }
 
 /// Write the pictures of [`render`] as PNG files in `dir` (created if needed), each

@@ -35,6 +35,12 @@ pub struct RunInfo {
 }
 
 impl RunInfo {
+    /// A new run of this process's command line with an optional seed, started now.
+    pub fn this_process(seed: Option<u64>) -> Self {
+        let args: Vec<String> = std::env::args().collect();
+        Self::new(args.join(" "), seed)
+    }
+
     /// A new run of `command` with an optional seed, started now.
     pub fn new(command: impl Into<String>, seed: Option<u64>) -> Self {
         let started_unix_s = std::time::SystemTime::now()
@@ -80,16 +86,21 @@ impl OutDir {
     /// The run manifest inside the folder.
     pub const MANIFEST: &'static str = "osm-alc-run.json";
 
-    /// Take `dir` for a new run, replacing the previous run's files.
-    pub fn create(dir: impl AsRef<Path>, run: RunInfo) -> Result<Self> {
+    /// Take `dir` for a new run, replacing the previous run's files. `inputs` are the run's
+    /// input files: if one of them is a file the previous run wrote here (which this call
+    /// would remove), the call fails with [`Error::SameFile`] before removing anything.
+    pub fn create(dir: impl AsRef<Path>, run: RunInfo, inputs: &[&Path]) -> Result<Self> {
         let d = Self::open(dir.as_ref(), run)?;
         if let Some(prev) = &d.previous {
-            for name in &prev.files {
+            let owned: Vec<PathBuf> = prev
+                .files
+                .iter()
+                .filter_map(|n| plain_name(&d.dir, n).ok())
+                .map(|rel| d.dir.join(rel))
+                .collect();
+            crate::same::refuse_same_file(inputs, &owned)?;
+            for p in owned {
                 // Names from the manifest are checked like ours: never outside the folder.
-                let Ok(rel) = plain_name(&d.dir, name) else {
-                    continue;
-                };
-                let p = d.dir.join(rel);
                 match std::fs::remove_file(&p) {
                     Ok(()) => {}
                     Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
@@ -248,7 +259,7 @@ mod tests {
     fn a_rerun_removes_every_file_of_the_previous_run() {
         let t = tempfile::tempdir().unwrap();
         let dir = t.path().join("out");
-        let mut a = OutDir::create(&dir, RunInfo::new("simulate --seed 1", Some(1))).unwrap();
+        let mut a = OutDir::create(&dir, RunInfo::new("simulate --seed 1", Some(1)), &[]).unwrap();
         write(&mut a, "metrics.json", "{}");
         write(&mut a, "report/summary.json", "{}");
         write(&mut a, "online.tum", "a");
@@ -261,7 +272,8 @@ mod tests {
         // A file the user put there is not ours and stays.
         std::fs::write(dir.join("notes.txt"), "mine").unwrap();
 
-        let mut b = OutDir::create(&dir, RunInfo::new("simulate --no-report", Some(2))).unwrap();
+        let mut b =
+            OutDir::create(&dir, RunInfo::new("simulate --no-report", Some(2)), &[]).unwrap();
         assert_eq!(b.previous().unwrap().run_id, ra.run_id);
         // Before the new run writes anything, the old run's files are gone.
         assert!(!dir.join("metrics.json").exists());
@@ -283,9 +295,21 @@ mod tests {
     }
 
     #[test]
+    fn an_input_the_previous_run_wrote_is_not_removed() {
+        let t = tempfile::tempdir().unwrap();
+        let mut a = OutDir::create(t.path(), RunInfo::new("guide", None), &[]).unwrap();
+        write(&mut a, "01_grid.png", "png");
+        a.finish().unwrap();
+        let input = t.path().join("01_grid.png");
+        let e = OutDir::create(t.path(), RunInfo::new("guide", None), &[&input]).unwrap_err();
+        assert!(matches!(e, Error::SameFile { .. }), "{e}");
+        assert!(input.exists());
+    }
+
+    #[test]
     fn resume_keeps_the_previous_files() {
         let t = tempfile::tempdir().unwrap();
-        let mut a = OutDir::create(t.path(), RunInfo::new("experiment", Some(7))).unwrap();
+        let mut a = OutDir::create(t.path(), RunInfo::new("experiment", Some(7)), &[]).unwrap();
         write(&mut a, "mission_0.json", "0");
         drop(a); // killed before finish: incomplete manifest
         let mut b = OutDir::resume(t.path(), RunInfo::new("experiment --resume", Some(7))).unwrap();
@@ -299,7 +323,7 @@ mod tests {
     #[test]
     fn names_outside_the_folder_are_refused() {
         let t = tempfile::tempdir().unwrap();
-        let mut d = OutDir::create(t.path(), RunInfo::new("x", None)).unwrap();
+        let mut d = OutDir::create(t.path(), RunInfo::new("x", None), &[]).unwrap();
         for bad in ["../x", "/etc/x", "", "a/../../b"] {
             let e = d.write(bad, |_| Ok(())).unwrap_err();
             assert!(matches!(e, Error::BadName { .. }), "{bad}: {e}");
@@ -315,7 +339,7 @@ mod tests {
         let mut m = RunInfo::new("x", None);
         m.files = vec!["../precious".into()];
         std::fs::write(dir.join(OutDir::MANIFEST), serde_json::to_vec(&m).unwrap()).unwrap();
-        OutDir::create(&dir, RunInfo::new("y", None)).unwrap();
+        OutDir::create(&dir, RunInfo::new("y", None), &[]).unwrap();
         assert!(t.path().join("precious").exists());
     }
 
@@ -323,7 +347,7 @@ mod tests {
     fn a_broken_manifest_is_reported() {
         let t = tempfile::tempdir().unwrap();
         std::fs::write(t.path().join(OutDir::MANIFEST), "not json").unwrap();
-        let e = OutDir::create(t.path(), RunInfo::new("x", None)).unwrap_err();
+        let e = OutDir::create(t.path(), RunInfo::new("x", None), &[]).unwrap_err();
         assert!(matches!(e, Error::Manifest { .. }), "{e}");
     }
 
@@ -331,8 +355,8 @@ mod tests {
     fn a_second_writer_is_refused_while_the_first_holds_the_folder() {
         let t = tempfile::tempdir().unwrap();
         let dir = Arc::new(t.path().join("out"));
-        let first = OutDir::create(&*dir, RunInfo::new("simulate first", None)).unwrap();
-        let e = OutDir::create(&*dir, RunInfo::new("simulate second", None)).unwrap_err();
+        let first = OutDir::create(&*dir, RunInfo::new("simulate first", None), &[]).unwrap();
+        let e = OutDir::create(&*dir, RunInfo::new("simulate second", None), &[]).unwrap_err();
         assert!(matches!(e, Error::Locked { .. }), "{e}");
         let msg = e.to_string();
         assert!(
@@ -340,7 +364,7 @@ mod tests {
             "{msg}"
         );
         drop(first);
-        OutDir::create(&*dir, RunInfo::new("simulate third", None)).unwrap();
+        OutDir::create(&*dir, RunInfo::new("simulate third", None), &[]).unwrap();
     }
 
     #[test]
@@ -355,7 +379,7 @@ mod tests {
                 let (dir, start, hold) = (dir.clone(), start.clone(), hold.clone());
                 std::thread::spawn(move || {
                     start.wait();
-                    let r = OutDir::create(&*dir, RunInfo::new(format!("run {i}"), None));
+                    let r = OutDir::create(&*dir, RunInfo::new(format!("run {i}"), None), &[]);
                     let won = r.is_ok();
                     if let Err(e) = &r {
                         assert!(matches!(e, Error::Locked { .. }), "{e}");
@@ -382,7 +406,7 @@ mod tests {
         let Some(dir) = std::env::var_os("OUTPUTS_LOCK_CHILD") else {
             return; // only meaningful as the child of the test below
         };
-        let _d = OutDir::create(PathBuf::from(dir), RunInfo::new("child run", None)).unwrap();
+        let _d = OutDir::create(PathBuf::from(dir), RunInfo::new("child run", None), &[]).unwrap();
         println!("LOCKED");
         std::io::stdout().flush().unwrap();
         std::thread::sleep(std::time::Duration::from_secs(60));
@@ -405,10 +429,10 @@ mod tests {
             .map_while(|l| l.ok())
             .any(|l| l.contains("LOCKED"));
         assert!(locked, "the child never took the lock");
-        let e = OutDir::create(&dir, RunInfo::new("parent run", None)).unwrap_err();
+        let e = OutDir::create(&dir, RunInfo::new("parent run", None), &[]).unwrap_err();
         assert!(e.to_string().contains("child run"), "{e}");
         child.kill().unwrap(); // SIGKILL: no destructor runs, the kernel drops the lock
         child.wait().unwrap();
-        OutDir::create(&dir, RunInfo::new("parent run", None)).unwrap();
+        OutDir::create(&dir, RunInfo::new("parent run", None), &[]).unwrap();
     }
 }

@@ -2,7 +2,6 @@
 
 use super::graph_input::GraphInput;
 use super::Output;
-use anyhow::Context;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -51,6 +50,7 @@ struct Figures {
 
 /// Run `osm-alc graph`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&[&args.input.file], args.out.as_slice())?;
     let t0 = std::time::Instant::now();
     let mut opts = args.input.options()?;
     opts.osmnx_lengths = args.osmnx_lengths;
@@ -67,7 +67,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
                 ))
             })?;
             let xml = roadgraph::synthetic::generate_osm_xml(&city)?;
-            std::fs::write(path, xml).with_context(|| format!("writing {}", path.display()))?;
+            ::outputs::write_bytes_atomic(path, xml.as_bytes())?;
             written.push(path.display().to_string());
         } else {
             for p in roadgraph::io::write(&g, path)? {

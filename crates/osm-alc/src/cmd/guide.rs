@@ -145,6 +145,17 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             .into())
         }
     };
+    // Before any work: no picture may overwrite the input, and the folder must be ours.
+    let pngs: Vec<PathBuf> = guidance::render::STAGES
+        .iter()
+        .map(|n| args.out.join(format!("{n}.png")))
+        .collect();
+    ::outputs::refuse_same_file(&[&args.input], &pngs)?;
+    let mut dir = ::outputs::OutDir::create(
+        &args.out,
+        ::outputs::RunInfo::this_process(None),
+        &[args.input.as_path()],
+    )?;
     let grid = load_grid(&args)?;
     let o = grid.origin_m();
     let half = grid.side_cells() as f64 * grid.params().resolution_m / 2.0;
@@ -169,6 +180,10 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let pics = guidance::render::render(&grid, &stages, &choice, robot, osm);
     let files = guidance::render::write_pngs(&args.out, &pics)
         .with_context(|| format!("writing the stage pictures to {}", args.out.display()))?;
+    for n in guidance::render::STAGES {
+        dir.record(&format!("{n}.png"))?;
+    }
+    dir.finish()?;
     let report = Report {
         input: args.input.display().to_string(),
         out: args.out.display().to_string(),

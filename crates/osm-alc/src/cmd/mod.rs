@@ -44,6 +44,19 @@ impl Output {
     }
 }
 
+/// Refuse any output that is the same file as an input, and check that every output can be
+/// created, before any work (see the `outputs` crate).
+pub fn check_outputs<I: AsRef<std::path::Path>, O: AsRef<std::path::Path>>(
+    inputs: &[I],
+    outs: &[O],
+) -> anyhow::Result<()> {
+    ::outputs::refuse_same_file(inputs, outs)?;
+    for o in outs {
+        ::outputs::preflight_file(o.as_ref())?;
+    }
+    Ok(())
+}
+
 /// Marks an error as caused by the user's input (exit code 2).
 #[derive(Debug)]
 pub struct BadInput(pub String);
@@ -61,6 +74,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     let input = e.chain().any(|c| {
         c.is::<BadInput>()
             || c.is::<std::io::Error>()
+            || c.is::<::outputs::Error>()
             || c.is::<::roadgraph::Error>()
             || c.is::<::arcroute::Error>()
             || c.is::<::reliability::Error>()

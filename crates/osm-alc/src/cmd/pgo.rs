@@ -64,6 +64,7 @@ struct MarginalJson {
 
 /// Run `osm-alc pgo`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&[&args.file], args.out.as_slice())?;
     let params = match args.solver.to_ascii_lowercase().as_str() {
         "lm" => OptimizerParams::lm(),
         "gn" => OptimizerParams::gn(),

@@ -190,6 +190,8 @@ pub fn write_route_geojson(
 
 /// Run `osm-alc plan`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    let outs: Vec<&PathBuf> = args.out.iter().chain(&args.table_out).collect();
+    super::check_outputs(&[&args.graph.file], &outs)?;
     if args.table {
         return run_table(&args, out);
     }

@@ -123,6 +123,7 @@ fn start_node(
 
 /// Run `osm-alc route`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&[&args.input.file], args.out.as_slice())?;
     let t0 = Instant::now();
     let g = load(&args.input, args.largest_component)?;
     let load_s = t0.elapsed().as_secs_f64();
@@ -222,7 +223,7 @@ fn write_route(g: &RoadGraph, sol: &CppSolution, path: &Path) -> anyhow::Result<
         ))
         .into());
     };
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    Ok(::outputs::write_bytes_atomic(path, text.as_bytes())?)
 }
 
 fn geojson(g: &RoadGraph, sol: &CppSolution) -> anyhow::Result<String> {

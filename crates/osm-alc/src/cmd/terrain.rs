@@ -203,6 +203,7 @@ struct TrainFigures {
 }
 
 fn train(a: TrainArgs, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&a.data, &[&a.out])?;
     let voxel = voxel(&a.voxel)?;
     let params = a.forest.params()?;
     if a.data.is_empty() && a.synthetic.is_empty() {
@@ -305,6 +306,7 @@ struct PredictFigures {
 }
 
 fn predict(a: PredictArgs, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&[&a.model, &a.scan], a.out.as_slice())?;
     let forest = RandomForest::load(&a.model)?;
     let voxel = forest.meta.voxel.unwrap_or_default();
     let cloud = terrain::cloud::read_any(&a.scan)?;
@@ -384,6 +386,7 @@ fn eval(a: EvalArgs, out: Output) -> anyhow::Result<()> {
 }
 
 fn synth(a: SynthArgs, out: Output) -> anyhow::Result<()> {
+    super::check_outputs(&[] as &[&std::path::Path], &[&a.out])?;
     let scene = Scene::demo(a.seed);
     let pose = scene.pose_on_road(0, a.at_m, 0.0, a.height_m)?;
     let s = terrain::synthetic::scan(
