@@ -42,6 +42,18 @@ pub enum Error {
     /// Invalid input, with a message naming what and where.
     #[error("{0}")]
     Invalid(String),
+    /// A strategy parameter out of its range.
+    #[error("{strategy}: {name} = {value} is out of range (need {need})")]
+    BadParameter {
+        /// The strategy.
+        strategy: &'static str,
+        /// The parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        need: &'static str,
+    },
 }
 
 /// Result with this crate's [`Error`].

@@ -105,7 +105,12 @@ pub trait Strategy: Send {
     /// Short name used on the command line and in reports (`none`, `paper`, ...).
     fn name(&self) -> &str;
     /// Decide whether to replace the rest of the plan.
-    fn decide(&mut self, state: &MissionState<'_>) -> Decision;
+    ///
+    /// An error means the strategy could not re-plan at this keyframe (an inconsistent state,
+    /// a failed route construction): the mission keeps the current plan, records the failure
+    /// with its reason and counts it, so a broken strategy is never mistaken for one that
+    /// chose not to act.
+    fn decide(&mut self, state: &MissionState<'_>) -> crate::Result<Decision>;
     /// Every re-planning evaluation made so far (empty for strategies that never re-plan).
     /// The mission loop may copy these into its result; the default is none.
     fn replans(&self) -> &[ReplanRecord] {
@@ -121,7 +126,7 @@ impl Strategy for FollowRoute {
     fn name(&self) -> &str {
         "none"
     }
-    fn decide(&mut self, _state: &MissionState<'_>) -> Decision {
-        Decision::Continue
+    fn decide(&mut self, _state: &MissionState<'_>) -> crate::Result<Decision> {
+        Ok(Decision::Continue)
     }
 }

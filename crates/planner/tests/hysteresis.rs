@@ -54,7 +54,7 @@ fn replace(d: Decision) -> (Route, usize) {
 /// Returns the strategy, the graph, the traversed route at the target and the rest.
 fn replan_and_reach_target(p: &mut PaperAlc, sigma_at_target: f64) -> (Fixture, Route) {
     let f = at_11(6.0);
-    let (route, target) = replace(p.decide(&f.state()));
+    let (route, target) = replace(p.decide(&f.state()).unwrap());
     assert!(matches!(p.phase(), TriggerPhase::Pending { target: t, .. } if t == target));
     let k = route.nodes[1..]
         .iter()
@@ -65,7 +65,7 @@ fn replan_and_reach_target(p: &mut PaperAlc, sigma_at_target: f64) -> (Fixture, 
     if k > 1 {
         let (tr, rest) = advance(&f.graph, &f.traversed, &route, k - 1);
         let mid = Fixture::new(f.graph.clone(), tr, rest, 6.0);
-        assert_eq!(p.decide(&mid.state()), Decision::Continue);
+        assert_eq!(p.decide(&mid.state()).unwrap(), Decision::Continue);
     }
     let (tr, rest) = advance(&f.graph, &f.traversed, &route, k);
     let at = Fixture::new(f.graph.clone(), tr, rest.clone(), sigma_at_target);
@@ -82,7 +82,7 @@ fn no_new_trigger_at_the_target_when_the_uncertainty_was_not_reset() {
         "still above the threshold at the target"
     );
     // The literal reading would fire again right here; the hysteresis waits.
-    assert_eq!(p.decide(&at.state()), Decision::Continue);
+    assert_eq!(p.decide(&at.state()).unwrap(), Decision::Continue);
     let TriggerPhase::Cooling { until_m } = p.phase() else {
         panic!("expected cooling, got {:?}", p.phase());
     };
@@ -98,7 +98,10 @@ fn no_new_trigger_at_the_target_when_the_uncertainty_was_not_reset() {
     assert!(driven >= 200.0, "the rest is long enough for the test");
     let (tr, rest2) = advance(&at.graph, &at.traversed, &rest, k);
     let later = Fixture::new(at.graph.clone(), tr, rest2, 6.0);
-    assert!(matches!(p.decide(&later.state()), Decision::Replace { .. }));
+    assert!(matches!(
+        p.decide(&later.state()).unwrap(),
+        Decision::Replace { .. }
+    ));
     assert_eq!(p.replans().len(), 2);
 }
 
@@ -109,7 +112,11 @@ fn a_reset_uncertainty_re_arms_at_once() {
     // The closure at the target reset the uncertainty far below the threshold.
     let (at, _) = replan_and_reach_target(&mut p, 0.01);
     assert!(dopt(&at) < 0.5 * threshold);
-    assert_eq!(p.decide(&at.state()), Decision::Continue, "below threshold");
+    assert_eq!(
+        p.decide(&at.state()).unwrap(),
+        Decision::Continue,
+        "below threshold"
+    );
     assert_eq!(p.phase(), TriggerPhase::Armed);
     // As soon as it is high again, the paper's trigger fires.
     let high = Fixture::new(
@@ -118,7 +125,10 @@ fn a_reset_uncertainty_re_arms_at_once() {
         at.remaining.clone(),
         6.0,
     );
-    assert!(matches!(p.decide(&high.state()), Decision::Replace { .. }));
+    assert!(matches!(
+        p.decide(&high.state()).unwrap(),
+        Decision::Replace { .. }
+    ));
 }
 
 #[test]
@@ -127,7 +137,10 @@ fn the_literal_reading_fires_again_at_the_target() {
     let threshold = 0.5 * dopt(&at_11(6.0));
     let mut p = paper_with(threshold, 1.0, 0.0);
     let (at, _) = replan_and_reach_target(&mut p, 6.0);
-    assert!(matches!(p.decide(&at.state()), Decision::Replace { .. }));
+    assert!(matches!(
+        p.decide(&at.state()).unwrap(),
+        Decision::Replace { .. }
+    ));
     assert_eq!(p.replans().len(), 2);
 }
 
@@ -136,7 +149,7 @@ fn a_completed_route_while_cooling_keeps_the_plan() {
     let threshold = 0.5 * dopt(&at_11(6.0));
     let mut p = paper_with(threshold, 0.5, 200.0);
     let (at, _) = replan_and_reach_target(&mut p, 6.0);
-    assert_eq!(p.decide(&at.state()), Decision::Continue);
+    assert_eq!(p.decide(&at.state()).unwrap(), Decision::Continue);
     let mut done = Fixture::new(
         at.graph.clone(),
         at.traversed.clone(),
@@ -154,7 +167,7 @@ fn a_completed_route_while_cooling_keeps_the_plan() {
         travelled_m: st.travelled_m + 1e6,
         ..st
     };
-    assert_eq!(p.decide(&st), Decision::Continue);
+    assert_eq!(p.decide(&st).unwrap(), Decision::Continue);
 }
 
 #[test]
@@ -178,7 +191,7 @@ fn bad_parameters_are_reported() {
         // A strategy built with them keeps the plan instead of panicking.
         let f = at_11(6.0);
         let mut p = PaperAlc::new(params);
-        assert_eq!(p.decide(&f.state()), Decision::Continue);
+        assert_eq!(p.decide(&f.state()).unwrap(), Decision::Continue);
     }
     assert!(PaperParams::default().validate().is_ok());
 }
@@ -187,7 +200,7 @@ fn bad_parameters_are_reported() {
 fn a_target_that_did_not_reset_the_uncertainty_is_not_chosen_again() {
     let threshold = 0.5 * dopt(&at_11(6.0));
     let mut p = paper_with(threshold, 0.5, 200.0);
-    let first = p.decide(&at_11(6.0).state());
+    let first = p.decide(&at_11(6.0).state()).unwrap();
     let Decision::Replace {
         loop_target: Some(t1),
         ..
@@ -197,7 +210,7 @@ fn a_target_that_did_not_reset_the_uncertainty_is_not_chosen_again() {
     };
     let mut p = paper_with(threshold, 0.5, 200.0);
     let (at, _) = replan_and_reach_target(&mut p, 6.0);
-    assert_eq!(p.decide(&at.state()), Decision::Continue);
+    assert_eq!(p.decide(&at.state()).unwrap(), Decision::Continue);
     assert_eq!(p.failed_targets(), &[t1]);
     // The same situation as the first re-plan: the failed target is no candidate any more.
     let again = p.evaluate(&at_11(6.0).state()).expect("evaluates");
@@ -208,6 +221,6 @@ fn a_target_that_did_not_reset_the_uncertainty_is_not_chosen_again() {
         ..p.params().clone()
     });
     let (at, _) = replan_and_reach_target(&mut q, 6.0);
-    assert_eq!(q.decide(&at.state()), Decision::Continue);
+    assert_eq!(q.decide(&at.state()).unwrap(), Decision::Continue);
     assert!(q.failed_targets().is_empty());
 }

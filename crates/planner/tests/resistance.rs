@@ -21,7 +21,7 @@ fn detours_to_an_anchored_place_when_the_plan_closes_no_loop_soon() {
     let (f, slam) = wasteful_rest();
     let st = with_slam(&f, &slam);
     let mut s = ResistanceAlc::default();
-    match s.decide(&st) {
+    match s.decide(&st).unwrap() {
         Decision::Replace { route, loop_target } => {
             // 11→12→6 reaches the visited node 6 first (200 m).
             assert_eq!(loop_target, Some(5));
@@ -51,7 +51,7 @@ fn keeps_the_plan_when_it_revisits_a_place_as_soon() {
     };
     let st = with_slam(&f, &slam);
     let mut s = ResistanceAlc::default();
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
 }
 
 #[test]
@@ -66,7 +66,7 @@ fn small_uncertainty_does_not_pay_for_a_detour() {
     };
     let st = with_slam(&f, &slam);
     let mut s = ResistanceAlc::default();
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
 }
 
 /// At node 11 of the worked example with a wasteful rest that revisits nothing for 450 m, every
@@ -88,7 +88,10 @@ fn a_detector_that_rarely_recognises_places_makes_detours_pay_less() {
     let (f, slam) = wasteful_rest();
     let st = with_slam(&f, &slam);
     let mut sure = ResistanceAlc::default();
-    assert!(matches!(sure.decide(&st), Decision::Replace { .. }));
+    assert!(matches!(
+        sure.decide(&st).unwrap(),
+        Decision::Replace { .. }
+    ));
     let saving_sure = sure.replans()[0].score;
     // A detector that almost never fires: the expected benefit p × benefit vanishes.
     let never = MissionState {
@@ -96,14 +99,14 @@ fn a_detector_that_rarely_recognises_places_makes_detours_pay_less() {
         ..st
     };
     let mut s = ResistanceAlc::default();
-    assert_eq!(s.decide(&never), Decision::Continue);
+    assert_eq!(s.decide(&never).unwrap(), Decision::Continue);
     // A weak one (about one passage in three): a detour may still pay, but less.
     let weak = MissionState {
         loop_detection_probability: 0.03,
         ..st
     };
     let mut s = ResistanceAlc::default();
-    if let Decision::Replace { .. } = s.decide(&weak) {
+    if let Decision::Replace { .. } = s.decide(&weak).unwrap() {
         assert!(s.replans()[0].score < saving_sure);
     }
 }
@@ -117,7 +120,7 @@ fn no_detour_beyond_the_length_budget_or_without_a_clear_saving() {
         length_budget: 0.0,
         ..ResistanceParams::default()
     });
-    assert!(matches!(s.decide(&st), Decision::Replace { .. }));
+    assert!(matches!(s.decide(&st).unwrap(), Decision::Replace { .. }));
     assert!(s.replans()[0].extra_m <= 0.0);
     // Asking for a net saving of 100 × the plan's error integral (the net includes the
     // shorter rest's length credit, so 1 × is reachable here): never.
@@ -125,7 +128,7 @@ fn no_detour_beyond_the_length_budget_or_without_a_clear_saving() {
         min_saving: 100.0,
         ..ResistanceParams::default()
     });
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
     assert_eq!(s.replans().len(), 1, "evaluated, declined");
     assert_eq!(s.replans()[0].chosen, None);
 }

@@ -34,13 +34,13 @@ fn threshold_never_reached_keeps_the_plan() {
     let f = example_mid();
     let mut s = paper(f64::INFINITY);
     for _ in 0..5 {
-        assert_eq!(s.decide(&f.state()), Decision::Continue);
+        assert_eq!(s.decide(&f.state()).unwrap(), Decision::Continue);
     }
     assert!(s.replans().is_empty());
     // NaN uncertainty never triggers either.
     let mut st = f.state();
     st.uncertainty_dopt = f64::NAN;
-    assert_eq!(paper(0.0).decide(&st), Decision::Continue);
+    assert_eq!(paper(0.0).decide(&st).unwrap(), Decision::Continue);
 }
 
 #[test]
@@ -56,9 +56,9 @@ fn completed_route_keeps_the_plan() {
     f.explored.iter_mut().for_each(|e| *e = true);
     let st = f.state();
     assert_eq!(st.next_node, st.end_node);
-    assert_eq!(paper(0.0).decide(&st), Decision::Continue);
+    assert_eq!(paper(0.0).decide(&st).unwrap(), Decision::Continue);
     for mut s in all_strategies() {
-        assert_eq!(s.decide(&st), Decision::Continue, "{}", s.name());
+        assert_eq!(s.decide(&st).unwrap(), Decision::Continue, "{}", s.name());
     }
 }
 
@@ -77,18 +77,18 @@ fn no_visited_place_within_a_reasonable_detour() {
     let f = long_road();
     let st = f.state();
     let mut p = paper(0.0);
-    assert_eq!(p.decide(&st), Decision::Continue);
+    assert_eq!(p.decide(&st).unwrap(), Decision::Continue);
     assert_eq!(p.replans().len(), 1);
     assert_eq!(p.replans()[0].chosen, None);
     let mut r = ResistanceAlc::default();
-    assert_eq!(r.decide(&st), Decision::Continue);
+    assert_eq!(r.decide(&st).unwrap(), Decision::Continue);
     // Even with no limit on the detour the resistance strategy declines: the closure lies
     // beyond its horizon and would cost 4 km.
     let mut r = ResistanceAlc::new(ResistanceParams {
         max_detour_m: f64::INFINITY,
         ..ResistanceParams::default()
     });
-    assert_eq!(r.decide(&st), Decision::Continue);
+    assert_eq!(r.decide(&st).unwrap(), Decision::Continue);
 }
 
 #[test]
@@ -99,7 +99,7 @@ fn trigger_at_the_start_node() {
     let rest = route_through(&g, &ix(&[2, 3, 4, 5, 2, 1]));
     let f = Fixture::new(g.clone(), r1, rest, 1.0);
     let st = f.state();
-    match paper(0.0).decide(&st) {
+    match paper(0.0).decide(&st).unwrap() {
         Decision::Replace { route, loop_target } => {
             assert_eq!(loop_target, Some(0));
             assert_eq!(route.nodes.first(), Some(&1));
@@ -116,9 +116,9 @@ fn trigger_at_the_start_node() {
     );
     let st0 = f0.state();
     let mut p = paper(0.0);
-    assert_eq!(p.decide(&st0), Decision::Continue);
+    assert_eq!(p.decide(&st0).unwrap(), Decision::Continue);
     for mut s in all_strategies() {
-        assert_eq!(s.decide(&st0), Decision::Continue, "{}", s.name());
+        assert_eq!(s.decide(&st0).unwrap(), Decision::Continue, "{}", s.name());
     }
 }
 
@@ -140,8 +140,9 @@ fn inconsistent_states_keep_the_plan() {
         ..good
     };
     for st in [bad_explored, bad_next, bad_end] {
-        assert_eq!(paper(0.0).decide(&st), Decision::Continue);
-        assert_eq!(ResistanceAlc::default().decide(&st), Decision::Continue);
+        // An inconsistent state is a failed re-plan (an error), never a silent "keep the plan".
+        assert!(paper(0.0).decide(&st).is_err());
+        assert!(ResistanceAlc::default().decide(&st).is_err());
         assert!(PaperAlc::default().evaluate(&st).is_err());
     }
 }
@@ -150,10 +151,10 @@ fn inconsistent_states_keep_the_plan() {
 fn paper_waits_for_its_loop_target() {
     let f = example_mid();
     let mut p = paper(0.0);
-    let first = p.decide(&f.state());
+    let first = p.decide(&f.state()).unwrap();
     assert!(matches!(first, Decision::Replace { .. }));
     // Same state again: the target has not been reached, no second re-plan.
-    assert_eq!(p.decide(&f.state()), Decision::Continue);
+    assert_eq!(p.decide(&f.state()).unwrap(), Decision::Continue);
     assert_eq!(p.replans().len(), 1);
 }
 

@@ -82,7 +82,7 @@ fn paper_scores_every_visited_node_and_follows_the_best() {
         assert!((s.score - s.dopt / total).abs() <= 1e-12 * s.score.abs().max(1.0));
     }
     let best = scored[0].candidate.target;
-    match alc.decide(&state) {
+    match alc.decide(&state).unwrap() {
         Decision::Replace { route, loop_target } => {
             assert_eq!(loop_target, Some(best));
             assert_eq!(route.nodes.first(), Some(&10));

@@ -205,6 +205,7 @@ pub fn detail_html(r: &MissionResult) -> String {
         ),
         ("optimisations", m.optimizations.to_string()),
         ("replans", m.replans.to_string()),
+        ("failed re-plans (plan kept)", m.failed_replans.to_string()),
         (
             "uncertainty D-opt avg / max / final",
             format!(
@@ -261,6 +262,21 @@ pub fn detail_html(r: &MissionResult) -> String {
                 e.old_remaining_m,
                 e.new_remaining_m,
                 e.decide_s * 1e3
+            ));
+        }
+        s.push_str("</tbody></table></details>\n");
+    }
+    if !r.failed_replans.is_empty() {
+        s.push_str(
+            "<details open><summary>Failed re-plans</summary><table class=\"detail\"><thead><tr>\
+             <th>keyframe</th><th>travelled (m)</th><th>reason</th></tr></thead><tbody>\n",
+        );
+        for f in &r.failed_replans {
+            s.push_str(&format!(
+                "<tr><td>{}</td><td>{:.1}</td><td>{}</td></tr>\n",
+                f.keyframe,
+                f.travelled_m,
+                escape(&f.reason)
             ));
         }
         s.push_str("</tbody></table></details>\n");

@@ -173,6 +173,17 @@ pub struct ReplanEvent {
     pub new_remaining_m: f64,
 }
 
+/// A keyframe at which the strategy failed to re-plan: the mission kept the plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailedReplan {
+    /// Keyframe at which the strategy was consulted.
+    pub keyframe: usize,
+    /// Road distance driven, metres.
+    pub travelled_m: f64,
+    /// Why the strategy could not re-plan (its error message).
+    pub reason: String,
+}
+
 /// Wall-time split of a mission, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct MissionTimings {
@@ -225,6 +236,10 @@ pub struct MissionMetrics {
     pub optimizations: usize,
     /// Plan replacements.
     pub replans: usize,
+    /// Strategy consultations that failed (the plan was kept; see
+    /// [`MissionResult::failed_replans`]).
+    #[serde(default)]
+    pub failed_replans: usize,
     /// Strategy consultations.
     pub decide_calls: usize,
     /// Mean and largest wall time of one `decide` call, seconds.
@@ -258,6 +273,9 @@ pub struct MissionResult {
     pub loop_closures: Vec<LoopClosureRecord>,
     /// Plan replacements in order.
     pub replans: Vec<ReplanEvent>,
+    /// Failed re-plans in order, with their reasons.
+    #[serde(default)]
+    pub failed_replans: Vec<FailedReplan>,
     /// Per edge of the graph: driven at least once.
     pub explored: Vec<bool>,
     /// The figures.
@@ -393,6 +411,7 @@ pub fn run_mission_observed(
     }];
     let mut closures: Vec<LoopClosureRecord> = Vec::new();
     let mut replans: Vec<ReplanEvent> = Vec::new();
+    let mut failed_replans: Vec<FailedReplan> = Vec::new();
     let (mut decide_calls, mut decide_total, mut decide_max) = (0usize, 0.0f64, 0.0f64);
     let mut truncated = false;
     let mut z = 0.0f64;
@@ -469,6 +488,20 @@ pub fn run_mission_observed(
             decide_calls += 1;
             decide_total += decide_s;
             decide_max = decide_max.max(decide_s);
+            let decision = match decision {
+                Ok(d) => d,
+                Err(e) => {
+                    // Keep the plan, but record and count the failure: a broken strategy
+                    // must not pass for one that chose not to act.
+                    tracing::debug!("strategy `{}` at keyframe {k}: {e}", strategy.name());
+                    failed_replans.push(FailedReplan {
+                        keyframe: k,
+                        travelled_m: robot.travelled_m(),
+                        reason: e.to_string(),
+                    });
+                    Decision::Continue
+                }
+            };
             if let Decision::Replace { route, loop_target } = decision {
                 if route.nodes.last() != Some(&end_node) {
                     return Err(Error::Invalid(format!(
@@ -605,6 +638,7 @@ pub fn run_mission_observed(
         final_poses,
         loop_closures: closures,
         replans,
+        failed_replans,
         explored,
         metrics: MissionMetrics {
             online_ape: Stats::default(),
@@ -624,6 +658,7 @@ pub fn run_mission_observed(
             false_positive_closures: 0,
             optimizations: slam.optimizations(),
             replans: 0,
+            failed_replans: 0,
             decide_calls,
             decide_mean_s: if decide_calls > 0 {
                 decide_total / decide_calls as f64
@@ -699,6 +734,7 @@ pub fn compute_metrics(graph: &RoadGraph, r: &MissionResult) -> Result<MissionMe
         false_positive_closures: r.loop_closures.iter().filter(|c| c.false_positive).count(),
         optimizations: m.optimizations,
         replans: r.replans.len(),
+        failed_replans: r.failed_replans.len(),
         decide_calls: m.decide_calls,
         decide_mean_s: m.decide_mean_s,
         decide_max_s: m.decide_max_s,

@@ -195,11 +195,11 @@ impl Strategy for Liar {
     fn name(&self) -> &str {
         "liar"
     }
-    fn decide(&mut self, s: &MissionState<'_>) -> Decision {
-        Decision::Replace {
+    fn decide(&mut self, s: &MissionState<'_>) -> planner::Result<Decision> {
+        Ok(Decision::Replace {
             route: Route::single(if s.next_node == 0 { 1 } else { 0 }),
             loop_target: None,
-        }
+        })
     }
 }
 
@@ -211,12 +211,12 @@ impl Strategy for Detour {
     fn name(&self) -> &str {
         "detour"
     }
-    fn decide(&mut self, s: &MissionState<'_>) -> Decision {
+    fn decide(&mut self, s: &MissionState<'_>) -> planner::Result<Decision> {
         assert_eq!(s.remaining.nodes[0], s.next_node);
         assert_eq!(s.traversed.nodes.last(), Some(&s.next_node));
         assert!(s.explored.iter().any(|&x| x));
         if self.done || s.remaining.steps.is_empty() || s.keyframes < 20 {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         self.done = true;
         let st = s.remaining.steps[0];
@@ -229,11 +229,58 @@ impl Strategy for Detour {
         let route = Route::from_steps(s.graph, s.next_node, steps).unwrap();
         // The SLAM view answers joint marginals of existing keyframes.
         assert!(s.slam.joint_marginal(0, s.keyframes - 1).is_some());
-        Decision::Replace {
+        Ok(Decision::Replace {
             route,
             loop_target: Some(s.next_node),
-        }
+        })
     }
+}
+
+/// A strategy whose re-planning fails at every third consultation.
+struct Broken {
+    calls: usize,
+}
+impl Strategy for Broken {
+    fn name(&self) -> &str {
+        "broken"
+    }
+    fn decide(&mut self, _s: &MissionState<'_>) -> planner::Result<Decision> {
+        self.calls += 1;
+        if self.calls % 3 == 0 {
+            return Err(planner::Error::Invalid(format!(
+                "no route at call {}",
+                self.calls
+            )));
+        }
+        Ok(Decision::Continue)
+    }
+}
+
+#[test]
+fn failed_replans_are_recorded_and_counted_not_hidden() {
+    let case = GridCase::new();
+    let cfg = MissionConfig::default();
+    let mut broken = Broken { calls: 0 };
+    let r = run_mission(&case.g, &case.w, &case.plan, &mut broken, &cfg, 1).unwrap();
+    assert_eq!(r.metrics.decide_calls, broken.calls);
+    assert_eq!(r.metrics.failed_replans, broken.calls / 3);
+    assert!(r.metrics.failed_replans > 10);
+    assert_eq!(r.failed_replans.len(), r.metrics.failed_replans);
+    assert_eq!(r.failed_replans[0].keyframe, 2);
+    assert_eq!(r.failed_replans[0].reason, "no route at call 3");
+    // The plan was kept: the trajectory is the one of a mission that follows the route.
+    let plain = follow(&case.g, &case.w, &case.plan, &cfg, 1);
+    assert_eq!(plain.metrics.failed_replans, 0);
+    assert_eq!(r.metrics.online_ape, plain.metrics.online_ape);
+    // A mission result written before this field existed still reads.
+    let mut v = serde_json::to_value(&plain).unwrap();
+    v.as_object_mut().unwrap().remove("failed_replans");
+    v["metrics"]
+        .as_object_mut()
+        .unwrap()
+        .remove("failed_replans");
+    let back: sim::mission::MissionResult = serde_json::from_value(v).unwrap();
+    assert!(back.failed_replans.is_empty());
 }
 
 #[test]

@@ -23,8 +23,9 @@
 //!   the extra distance. See `docs/planner.md`.
 
 /// `Default` (from the parameters' defaults) and the [`crate::Strategy`] impl shared by the
-/// re-planners: the name, the records, and a `decide` that keeps the plan on an inconsistent
-/// state (logged) and otherwise calls the strategy's own `decide_checked`.
+/// re-planners: the name, the records, and a `decide` that refuses an inconsistent state
+/// (an error: the mission records it as a failed re-plan) and otherwise calls the strategy's
+/// own `decide_checked`.
 macro_rules! alc_strategy {
     ($ty:ty, $params:ty, $name:literal) => {
         impl Default for $ty {
@@ -42,11 +43,8 @@ macro_rules! alc_strategy {
                 &self.records
             }
 
-            fn decide(&mut self, state: &MissionState<'_>) -> Decision {
-                if let Err(e) = super::check_state(state) {
-                    tracing::warn!("{}: {e}; keeping the plan", $name);
-                    return Decision::Continue;
-                }
+            fn decide(&mut self, state: &MissionState<'_>) -> crate::Result<Decision> {
+                super::check_state(state)?;
                 self.decide_checked(state)
             }
         }

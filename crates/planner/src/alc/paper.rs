@@ -304,19 +304,19 @@ alc_strategy!(PaperAlc, PaperParams, "paper");
 
 impl PaperAlc {
     /// [`Strategy::decide`] on a state that passed the consistency checks.
-    fn decide_checked(&mut self, state: &MissionState<'_>) -> Decision {
+    fn decide_checked(&mut self, state: &MissionState<'_>) -> Result<Decision> {
         if super::route_complete(state) {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         let threshold = self.params.threshold.dopt(state.odometry_var_per_m);
         // Algorithm 2, condition 2 (the previous loop target was reached), with hysteresis.
         if !self.update_phase(state, threshold) {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         // Condition 1: uncertainty above the threshold.
         let above = state.uncertainty_dopt > threshold; // false for NaN
         if !above || state.travelled_m < self.retry_at_m {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         let t0 = Instant::now();
         let scored = self.evaluate(state);
@@ -339,18 +339,16 @@ impl PaperAlc {
                             target,
                             reset_seen: false,
                         };
-                        Decision::Replace {
+                        Ok(Decision::Replace {
                             route,
                             loop_target: Some(target),
-                        }
+                        })
                     }
-                    None => Decision::Continue,
+                    None => Ok(Decision::Continue),
                 }
             }
-            Err(e) => {
-                tracing::warn!("paper: re-planning failed: {e}; keeping the plan");
-                Decision::Continue
-            }
+            // The mission keeps the plan and records the failure with its reason.
+            Err(e) => Err(e),
         };
         if record.chosen.is_none() {
             self.retry_at_m = state.travelled_m + self.params.retry_after_m;

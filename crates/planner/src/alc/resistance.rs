@@ -44,6 +44,7 @@ use super::predict::{self, OdometryNoise};
 use super::{Candidate, GraphCache, PendingTarget};
 
 use crate::strategy::{Decision, MissionState, ReplanRecord, Strategy};
+use crate::{Error, Result};
 use arcroute::{NodeIx, Route};
 use nalgebra::{Matrix3, Vector2};
 use rayon::prelude::*;
@@ -92,6 +93,80 @@ impl Default for ResistanceParams {
     }
 }
 
+impl ResistanceParams {
+    /// Check every parameter, naming the first one out of range.
+    pub fn validate(&self) -> Result<()> {
+        let check = |name: &'static str, v: f64, ok: bool, need: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::BadParameter {
+                    strategy: "resistance",
+                    name,
+                    value: v,
+                    need,
+                })
+            }
+        };
+        let fin = |v: f64| v.is_finite();
+        check(
+            "horizon_m",
+            self.horizon_m,
+            fin(self.horizon_m) && self.horizon_m > 0.0,
+            "finite > 0",
+        )?;
+        check(
+            "beta",
+            self.beta,
+            fin(self.beta) && self.beta >= 0.0,
+            "finite >= 0",
+        )?;
+        check(
+            "check_every_m",
+            self.check_every_m,
+            fin(self.check_every_m) && self.check_every_m >= 0.0,
+            "finite >= 0",
+        )?;
+        check("top_k", self.top_k as f64, self.top_k >= 1, ">= 1")?;
+        check(
+            "exploration_factor",
+            self.exploration_factor,
+            fin(self.exploration_factor) && self.exploration_factor >= 1.0,
+            "finite >= 1",
+        )?;
+        check(
+            "max_detour_m",
+            self.max_detour_m,
+            !self.max_detour_m.is_nan() && self.max_detour_m >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "max_extra_m",
+            self.max_extra_m,
+            !self.max_extra_m.is_nan() && self.max_extra_m >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "length_budget",
+            self.length_budget,
+            !self.length_budget.is_nan() && self.length_budget >= 0.0,
+            ">= 0",
+        )?;
+        check(
+            "min_saving",
+            self.min_saving,
+            fin(self.min_saving),
+            "finite",
+        )?;
+        check(
+            "min_error_m",
+            self.min_error_m,
+            fin(self.min_error_m) && self.min_error_m >= 0.0,
+            "finite >= 0",
+        )
+    }
+}
+
 /// Our re-planner: predicted covariance drop of the current pose from the actual SLAM graph,
 /// per metre of detour, triggered by predicted benefit (module docs).
 pub struct ResistanceAlc {
@@ -129,7 +204,8 @@ impl ResistanceAlc {
 
     /// Evaluate the options now, whatever the trigger conditions (for benchmarks and tests):
     /// the decision and its record (not stored). A replacement sets the pending loop target.
-    pub fn evaluate_now(&mut self, state: &MissionState<'_>) -> (Decision, ReplanRecord) {
+    /// An error (an inconsistent state, no exploration tree) is returned with the record.
+    pub fn evaluate_now(&mut self, state: &MissionState<'_>) -> (Result<Decision>, ReplanRecord) {
         let t0 = Instant::now();
         let cov_body = predict::mat3(&state.covariance);
         let e_now = (cov_body[(0, 0)] + cov_body[(1, 1)]).max(0.0).sqrt();
@@ -148,16 +224,13 @@ impl ResistanceAlc {
                 let ctx = Ctx::new(&self.params, state, &cov_body);
                 evaluate(&ctx, multi, e_ref, budget_m)
             }
-            (Err(e), _) | (_, Err(e)) => {
-                tracing::warn!("resistance: {e}; keeping the plan");
-                (Decision::Continue, super::empty_record(state))
-            }
+            (Err(e), _) | (_, Err(e)) => (Err(e), super::empty_record(state)),
         };
         record.elapsed_s = t0.elapsed().as_secs_f64();
-        if let Decision::Replace {
+        if let Ok(Decision::Replace {
             loop_target: Some(t),
             ..
-        } = &decision
+        }) = &decision
         {
             self.pending = Some(PendingTarget::new(state, *t));
             self.added_m += record.extra_m.max(0.0);
@@ -170,7 +243,7 @@ alc_strategy!(ResistanceAlc, ResistanceParams, "resistance");
 
 impl ResistanceAlc {
     /// [`Strategy::decide`] on a state that passed the consistency checks.
-    fn decide_checked(&mut self, state: &MissionState<'_>) -> Decision {
+    fn decide_checked(&mut self, state: &MissionState<'_>) -> Result<Decision> {
         let cov_body = predict::mat3(&state.covariance);
         let e_now = (cov_body[(0, 0)] + cov_body[(1, 1)]).max(0.0).sqrt();
         if e_now.is_finite() {
@@ -180,11 +253,11 @@ impl ResistanceAlc {
         self.initial_plan_m
             .get_or_insert(state.traversed.length_m + state.remaining.length_m);
         if super::route_complete(state) {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         if let Some(p) = self.pending {
             if !p.reached(state) {
-                return Decision::Continue;
+                return Ok(Decision::Continue);
             }
             self.pending = None;
         }
@@ -192,11 +265,11 @@ impl ResistanceAlc {
             || !e_now.is_finite()
             || e_now < self.params.min_error_m
         {
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         if super::visited_before(state)[state.next_node] {
             // The plan is about to revisit a place: a closure is coming anyway.
-            return Decision::Continue;
+            return Ok(Decision::Continue);
         }
         self.last_eval_m = state.travelled_m;
         let (decision, record) = self.evaluate_now(state);
@@ -323,7 +396,7 @@ fn evaluate(
     multi: &arcroute::MultiGraph,
     e_ref: f64,
     budget_m: f64,
-) -> (Decision, ReplanRecord) {
+) -> (Result<Decision>, ReplanRecord) {
     let (p, state) = (ctx.p, ctx.state);
     let g = state.graph;
     let mut record = super::empty_record(state);
@@ -332,10 +405,7 @@ fn evaluate(
     // Detours: visited places reached first along their exploration-preferring path.
     let tree = match super::r2_tree(multi, state.explored, state.next_node, p.exploration_factor) {
         Ok(t) => t,
-        Err(e) => {
-            tracing::warn!("resistance: {e}; keeping the plan");
-            return (Decision::Continue, record);
-        }
+        Err(e) => return (Err(e), record),
     };
     let visited = &ctx.visited;
     let mut options: Vec<(f64, Route)> = (0..g.nodes.len())
@@ -391,13 +461,13 @@ fn evaluate(
             record.score = net;
             record.extra_m = extra;
             (
-                Decision::Replace {
+                Ok(Decision::Replace {
                     route,
                     loop_target: Some(target),
-                },
+                }),
                 record,
             )
         }
-        _ => (Decision::Continue, record),
+        _ => (Ok(Decision::Continue), record),
     }
 }
