@@ -15,6 +15,7 @@
 //!   complete graph).
 //! - [`cpp`]: the Chinese Postman tour; [`euler`]: Hierholzer circuits, the seeded random
 //!   circuit sampler and the exhaustive enumerator; [`rpp`]: the open Rural Postman route.
+//! - [`io`]: route export (one GeoJSON shape, GPX, CSV).
 //!
 //! See `docs/arcroute.md` for the design and the measured figures.
 #![warn(missing_docs)]
@@ -24,6 +25,7 @@ pub mod cpp;
 pub mod dijkstra;
 pub mod euler;
 pub mod graph;
+pub mod io;
 pub mod matching;
 pub mod route;
 pub mod rpp;
