@@ -61,7 +61,12 @@ fn compare(name: &str, s: &Split) {
 }
 
 fn main() {
-    let data = std::path::Path::new("/work/shared/data/lidar/las");
+    // The data folder: $OSM_ALC_DATA, else ../shared/data (as every osm-alc front end).
+    let data_root = std::env::var_os("OSM_ALC_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+    let data = data_root.join("lidar/las");
+    let data = data.as_path();
     println!("| data | train / test rows | accuracy | fit (2 threads for ours) | predict |\n|---|---|---|---|---|");
     for voxel in [VoxelSpec::cube(0.2), VoxelSpec::column(1.0)] {
         let mut s = Split::default();

@@ -12,7 +12,12 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let reps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(10);
     let voxel = VoxelSpec::parse(args.get(2).map(String::as_str).unwrap_or("cube:0.2")).unwrap();
-    let data = std::path::Path::new("/work/shared/data/lidar");
+    // The data folder: $OSM_ALC_DATA, else ../shared/data (as every osm-alc front end).
+    let data_root = std::env::var_os("OSM_ALC_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from("../shared/data"));
+    let data = data_root.join("lidar");
+    let data = data.as_path();
     let las: Vec<_> = [
         "pdal_4_6_crop.las",
         "pdal_hexbin-crop.las",
