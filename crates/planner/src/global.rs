@@ -153,8 +153,7 @@ impl Problem {
     pub fn new<G: ArcGraph>(g: &G, start: NodeIx, params: &RouteGraphParams) -> Result<Self> {
         let sol = arcroute::cpp::chinese_postman(g, start)
             .map_err(|e| Error::Invalid(format!("Chinese Postman from node {start}: {e}")))?;
-        let scorer = CircuitScorer::new(g, &sol.route, params)
-            .map_err(|e| Error::Invalid(format!("scoring the circuits: {e}")))?;
+        let scorer = CircuitScorer::new(g, &sol.route, params).map_err(rel)?;
         Ok(Self {
             cpp_route: sol.route,
             augmented: sol.augmented,
@@ -165,7 +164,7 @@ impl Problem {
 }
 
 fn rel(e: reliability::Error) -> Error {
-    Error::Invalid(format!("reliability: {e}"))
+    Error::Reliability(e)
 }
 
 /// FNV-1a over the step codes: the identity of a circuit.

@@ -42,6 +42,10 @@ pub enum Error {
     /// Invalid input, with a message naming what and where.
     #[error("{0}")]
     Invalid(String),
+    /// From the pose-graph reliability computation (a factorisation that failed is a
+    /// numerical failure).
+    #[error("reliability: {0}")]
+    Reliability(#[from] reliability::Error),
     /// A strategy parameter out of its range.
     #[error("{strategy}: {name} = {value} is out of range (need {need})")]
     BadParameter {
