@@ -1,7 +1,14 @@
 //! `osm-alc`: OSM-guided active loop closure for robotic mapping of large urban environments.
 //!
-//! A thin command-line layer over the workspace libraries. Every subcommand prints a short
-//! human summary, or with `--json` one JSON object with its figures.
+//! A thin command-line layer over `mission_engine` and the workspace libraries: parse → call →
+//! print. Every subcommand prints a short human summary, or with `--json` one JSON object with
+//! its figures.
+//!
+//! Exit codes: 0 success, 2 bad input (the message names the file and position), 3 numerical
+//! failure (not positive definite, no convergence), 1 anything else — including a closed
+//! standard output (`osm-alc graph x.osm | true`) or a full disk, which end with a message
+//! like the Unix tools' "write error" (Rust ignores SIGPIPE, so the write reports EPIPE and
+//! the command stops there; it never panics).
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

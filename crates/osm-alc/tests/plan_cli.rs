@@ -77,10 +77,12 @@ fn random_and_local_search_on_a_synthetic_city() {
     assert_eq!(l["length_m"], r["length_m"]);
     let g: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&geo).unwrap()).unwrap();
-    let f = &g["features"][0];
-    assert_eq!(f["geometry"]["type"], "LineString");
-    assert!(f["geometry"]["coordinates"].as_array().unwrap().len() > 10);
-    assert_eq!(f["properties"]["best_dopt"], l["best_dopt"]);
+    // The one route GeoJSON shape (arcroute::io): one LineString per step, figures on the
+    // collection.
+    let f = g["features"].as_array().unwrap();
+    assert_eq!(f[0]["geometry"]["type"], "LineString");
+    assert!(f.len() > 10);
+    assert_eq!(g["properties"]["best_dopt"], l["best_dopt"]);
     // human output names the figures
     let h = bin()
         .args(["plan", "synthetic:3:25", "--attempts", "200"])

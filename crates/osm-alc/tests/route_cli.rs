@@ -125,9 +125,13 @@ fn disconnected_graph_is_an_error_unless_largest_component() {
 fn bad_input_exits_2_with_a_clear_message() {
     let p = fx("two_parts_edges.csv");
     let e = fails(&["route", &p, "--largest-component", "--start", "99"]);
-    assert!(e.contains("unknown start node 99"), "{e}");
+    assert!(e.contains("start node 99"), "{e}");
     let e = fails(&["route", &p, "--largest-component", "--start", "osm:777"]);
     assert!(e.contains("777"), "{e}");
+    // `route` keeps every component unless --largest-component: --all-components is not an
+    // option of route (it used to be accepted and ignored).
+    let e = fails(&["route", &p, "--all-components"]);
+    assert!(e.contains("--all-components"), "{e}");
     let e = fails(&["route", &p, "--largest-component", "--out", "x.kml"]);
     assert!(e.contains("unknown format"), "{e}");
     for f in [

@@ -3,7 +3,7 @@
 //! next to OSMnx's `osmnx_graph_from_xml_s` from `reference/osm_graphs.json`.
 
 use super::Output;
-use anyhow::Context;
+use crate::error::{Context, Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -19,7 +19,7 @@ pub const FILES: &[&str] = &[
 pub struct Args {
     /// Files to load (default: the three benchmark files under the data folder).
     files: Vec<PathBuf>,
-    /// Shared data folder (default: $OSM_ALC_DATA, else ../shared/data from the repository).
+    /// Data folder (default: $OSM_ALC_DATA, else ../shared/data).
     #[arg(long)]
     data: Option<PathBuf>,
     /// Profiles to run: drive, walk or both.
@@ -57,20 +57,6 @@ struct Measure {
     load_average: Option<f64>,
 }
 
-fn data_dir(arg: &Option<PathBuf>) -> PathBuf {
-    if let Some(d) = arg {
-        return d.clone();
-    }
-    if let Some(d) = std::env::var_os("OSM_ALC_DATA") {
-        return PathBuf::from(d);
-    }
-    let cwd = PathBuf::from("../shared/data");
-    if cwd.is_dir() {
-        return cwd;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data")
-}
-
 fn vm_hwm_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -101,7 +87,7 @@ fn cpu_s() -> f64 {
     (ticks(11) + ticks(12)) / 100.0
 }
 
-fn measure_here(file: &Path, profile: &str, repeat: usize) -> anyhow::Result<Measure> {
+fn measure_here(file: &Path, profile: &str, repeat: usize) -> Result<Measure> {
     let prof = roadgraph::Profile::parse(profile)?;
     let opts = roadgraph::BuildOptions::with_profile(prof);
     let mut runs = Vec::new();
@@ -115,7 +101,7 @@ fn measure_here(file: &Path, profile: &str, repeat: usize) -> anyhow::Result<Mea
         last = Some(g);
     }
     let cpu_per_run_s = (cpu_s() - c0) / repeat.max(1) as f64;
-    let g = last.context("no run")?;
+    let g = last.ok_or_else(|| super::bad("--repeat", "no run"))?;
     let mut sorted = runs.clone();
     sorted.sort_by(f64::total_cmp);
     Ok(Measure {
@@ -178,24 +164,34 @@ fn reference(data: &Path, file: &Path, profile: &str) -> (Option<f64>, Option<f6
 }
 
 /// Run `osm-alc bench graph`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
     let profiles: Vec<&str> = match args.profile.as_str() {
         "both" => vec!["drive", "walk"],
         p => vec![p],
     };
     if args.child {
-        let file = args.files.first().context("--child needs a file")?;
+        let file = args
+            .files
+            .first()
+            .ok_or_else(|| super::bad("--child", "needs a file"))?;
         let m = measure_here(file, profiles[0], args.repeat)?;
-        println!("{}", serde_json::to_string(&m)?);
-        return Ok(());
+        // The parent reads the JSON from the child's standard output.
+        let json = serde_json::to_string(&m).map_err(Error::Serialize)?;
+        return Ok(super::Report {
+            json: serde_json::Value::Null,
+            human: json,
+        });
     }
-    let data = data_dir(&args.data);
+    let data = crate::data::data_dir(args.data.as_deref());
     let files: Vec<PathBuf> = if args.files.is_empty() {
         FILES.iter().map(|f| data.join(f)).collect()
     } else {
         args.files.clone()
     };
-    let exe = std::env::current_exe().context("locating the osm-alc binary")?;
+    let exe = std::env::current_exe().map_err(|source| Error::Read {
+        path: "the running executable".into(),
+        source,
+    })?;
     let mut results = Vec::new();
     for f in &files {
         for p in &profiles {
@@ -204,17 +200,20 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
                 .arg(args.repeat.to_string())
                 .arg(f)
                 .output()
-                .with_context(|| format!("running the benchmark child for {}", f.display()))?;
+                .map_err(|e| Error::Process {
+                    what: format!("the benchmark child for {}", f.display()),
+                    detail: e.to_string(),
+                })?;
             if !o.status.success() {
-                return Err(super::BadInput(format!(
-                    "benchmark of {} ({p}) failed: {}",
-                    f.display(),
-                    String::from_utf8_lossy(&o.stderr).trim()
-                ))
-                .into());
+                return Err(Error::Process {
+                    what: format!("benchmark of {} ({p})", f.display()),
+                    detail: String::from_utf8_lossy(&o.stderr).trim().to_string(),
+                });
             }
-            let mut m: Measure =
-                serde_json::from_slice(&o.stdout).context("reading the child's figures")?;
+            let mut m: Measure = serde_json::from_slice(&o.stdout).map_err(|e| Error::Process {
+                what: format!("reading the child's figures for {}", f.display()),
+                detail: e.to_string(),
+            })?;
             let (g, total) = reference(&data, f, p);
             m.osmnx_graph_from_xml_s = g;
             m.osmnx_total_s = total;

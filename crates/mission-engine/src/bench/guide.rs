@@ -2,8 +2,8 @@
 //! scikit-image 0.26 figures of the reference, and (with `--closed-loop`) the closed-loop
 //! comparison of guidance against plain OSM-waypoint following.
 
-use super::{BadInput, Output};
-use anyhow::Context;
+use super::Output;
+use crate::error::{Context, Result};
 use guidance::exits::{hull_vertices, largest_component};
 use guidance::morph::{close, open, Rect};
 use guidance::thin::{Thinner, ThinningTable};
@@ -125,15 +125,7 @@ fn row(stage: &str, (cpu, wall): (f64, f64), skimage_ms: Option<f64>) -> Row {
 }
 
 fn default_image() -> Option<PathBuf> {
-    let dirs = [
-        std::env::var_os("OSM_ALC_DATA").map(PathBuf::from),
-        Some(PathBuf::from("../shared/data")),
-        Some(PathBuf::from("/work/shared/data")),
-    ];
-    dirs.into_iter()
-        .flatten()
-        .map(|d| d.join("reference/skeleton/noisy.pbm"))
-        .find(|p| p.exists())
+    Some(crate::data::data_dir(None).join("reference/skeleton/noisy.pbm")).filter(|p| p.exists())
 }
 
 /// A 400 × 400 road-like test image (two crossing roads and a diagonal, 2 % noise).
@@ -156,7 +148,7 @@ fn synthetic() -> BitImage {
 }
 
 /// Run `osm-alc bench guide`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
     if args.closed_loop {
         return closed_loop(&args, out);
     }
@@ -165,7 +157,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         None => (synthetic(), "synthetic 400x400".to_string()),
     };
     if img.width() == 0 || img.height() == 0 {
-        return Err(BadInput(format!("{source}: empty image")).into());
+        return Err(super::bad("--image", format!("{source}: empty image")));
     }
     let reps = args.reps;
     let c4 = close(&img, Rect::square(4));
@@ -299,33 +291,35 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     )
 }
 
-fn closed_loop(args: &Args, out: Output) -> anyhow::Result<()> {
+fn closed_loop(args: &Args, out: Output) -> Result<super::Report> {
     use sim::guidance_loop::{LoopParams, OffsetModel, SensorModel};
     let sensor = match args.sensor.as_str() {
         "rendered" => SensorModel::Rendered,
         "lidar" => SensorModel::Lidar,
         s => {
-            return Err(
-                BadInput(format!("--sensor must be `rendered` or `lidar`, got `{s}`")).into(),
-            )
+            return Err(super::bad(
+                "--sensor",
+                format!("must be `rendered` or `lidar`, got `{s}`"),
+            ))
         }
     };
     let offset_model = match args.offset_model.as_str() {
         "lateral" => OffsetModel::Lateral,
         "field" => OffsetModel::Field,
         s => {
-            return Err(BadInput(format!(
-                "--offset-model must be `lateral` or `field`, got `{s}`"
+            return Err(super::bad(
+                "--offset-model",
+                format!("must be `lateral` or `field`, got `{s}`"),
             ))
-            .into())
         }
     };
     if !(args.route_length.is_finite() && args.route_length > 0.0)
         || args.offsets.iter().any(|o| !o.is_finite() || *o < 0.0)
     {
-        return Err(
-            BadInput("--route-length must be > 0 and --offsets finite and >= 0".into()).into(),
-        );
+        return Err(super::bad(
+            "--route-length / --offsets",
+            "the length must be > 0 and the offsets finite and >= 0",
+        ));
     }
     let d = LoopParams::default();
     let params = LoopParams {
@@ -340,7 +334,7 @@ fn closed_loop(args: &Args, out: Output) -> anyhow::Result<()> {
         ..d
     };
     if let Some(dir) = &args.snapshots {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        crate::output::create_dir(dir)?;
         let offset = args.offsets.first().copied().unwrap_or(5.0);
         let r = sim::guidance_loop::run_with_snapshots(
             offset,
@@ -357,7 +351,7 @@ fn closed_loop(args: &Args, out: Output) -> anyhow::Result<()> {
         .context("closed-loop guidance experiment")?;
     let md = sim::guidance_loop::markdown_table(&table, &params, args.seed);
     if let Some(p) = &args.markdown {
-        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+        crate::output::write_file(p, md.as_bytes())?;
     }
     out.emit(&table, || md.clone())
 }

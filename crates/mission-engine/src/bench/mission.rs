@@ -1,8 +1,8 @@
 //! `osm-alc bench mission`: a whole mapping mission (≈ 1.7 km, ≈ 1,700 keyframes) with the
 //! split between motion, SLAM and covariance, next to the 2 s target.
 
-use super::{BadInput, Output};
-use anyhow::Context;
+use super::Output;
+use crate::error::{Context, Result};
 use arcroute::Route;
 use serde::Serialize;
 use sim::mission::{run_mission, MissionConfig, MissionTimings};
@@ -39,9 +39,12 @@ struct Bench {
 }
 
 /// Run `osm-alc bench mission`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
     if !(args.length_m.is_finite() && args.length_m > 0.0) || args.runs == 0 {
-        return Err(BadInput("--length-m must be > 0 and --runs ≥ 1".into()).into());
+        return Err(super::bad(
+            "--length-m / --runs",
+            "the length must be > 0 and the runs ≥ 1",
+        ));
     }
     let g = roadgraph::synthetic::city(&roadgraph::synthetic::CityParams::demo())
         .context("building the demo city")?;

@@ -2,7 +2,7 @@
 //! (`reference/gtsam.json`), plus the incremental SLAM cost of a simulated mission.
 
 use super::Output;
-use anyhow::Context;
+use crate::error::{Context, Error, Result};
 use posegraph::incremental::{bench_mission, MissionBench};
 use posegraph::io;
 use posegraph::solve::thread_cpu_time_s;
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 /// Arguments of `osm-alc bench pgo`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Shared data folder (default: $OSM_ALC_DATA, else ../shared/data, else /work/shared/data).
+    /// Shared data folder (default: $OSM_ALC_DATA, else ../shared/data).
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Files under `posegraph/` to run (default: the four of the speed criterion).
@@ -66,7 +66,7 @@ print(json.dumps({"lm_s": lm[0], "lm_cpu_s": lm[1], "gn_s": gn[0], "gn_cpu_s": g
 "#;
 
 /// Run the GTSAM timing script on one file.
-fn gtsam_same_run(py: &Path, file: &Path, is3d: bool, runs: usize) -> anyhow::Result<Value> {
+fn gtsam_same_run(py: &Path, file: &Path, is3d: bool, runs: usize) -> Result<Value> {
     let o = std::process::Command::new(py)
         .arg("-c")
         .arg(GTSAM_SCRIPT)
@@ -74,29 +74,20 @@ fn gtsam_same_run(py: &Path, file: &Path, is3d: bool, runs: usize) -> anyhow::Re
         .arg(if is3d { "1" } else { "0" })
         .arg(runs.max(1).to_string())
         .output()
-        .with_context(|| format!("running {}", py.display()))?;
+        .map_err(|e| Error::Process {
+            what: format!("running {}", py.display()),
+            detail: e.to_string(),
+        })?;
     if !o.status.success() {
-        anyhow::bail!(
-            "GTSAM script failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        return Err(Error::Process {
+            what: "the GTSAM script".into(),
+            detail: String::from_utf8_lossy(&o.stderr).to_string(),
+        });
     }
-    Ok(serde_json::from_slice(&o.stdout)?)
-}
-
-fn data_dir(arg: &Option<PathBuf>) -> PathBuf {
-    if let Some(d) = arg {
-        return d.clone();
-    }
-    if let Some(d) = std::env::var_os("OSM_ALC_DATA") {
-        return PathBuf::from(d);
-    }
-    let rel = PathBuf::from("../shared/data");
-    if rel.is_dir() {
-        rel
-    } else {
-        PathBuf::from("/work/shared/data")
-    }
+    serde_json::from_slice(&o.stdout).map_err(|e| Error::Process {
+        what: "reading the GTSAM script's figures".into(),
+        detail: e.to_string(),
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -147,12 +138,7 @@ struct Timed {
     marginal_cpu_s: Option<f64>,
 }
 
-fn time_solve(
-    path: &Path,
-    params: OptimizerParams,
-    runs: usize,
-    marginal: bool,
-) -> anyhow::Result<Timed> {
+fn time_solve(path: &Path, params: OptimizerParams, runs: usize, marginal: bool) -> Result<Timed> {
     let (ds, _) = io::read(path).with_context(|| format!("reading {}", path.display()))?;
     let (mut times, mut cpus, mut mtimes, mut mcpus) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -200,7 +186,7 @@ fn time_solve(
 
 /// Cold marginal: read, prior, `Marginals::new` (ordering + symbolic + numeric + solves) at the
 /// LM solution.
-fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<(f64, Option<f64>)> {
+fn cold_marginal(path: &Path, runs: usize) -> Result<(f64, Option<f64>)> {
     let (mut ds, _) = io::read(path)?;
     solve(
         &mut ds,
@@ -233,13 +219,17 @@ fn cold_marginal(path: &Path, runs: usize) -> anyhow::Result<(f64, Option<f64>)>
 }
 
 /// Run `osm-alc bench pgo`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let data = data_dir(&args.data);
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
+    let data = crate::data::data_dir(args.data.as_deref());
     let gpath = data.join("reference/gtsam.json");
-    let gtsam: Value = serde_json::from_str(
-        &std::fs::read_to_string(&gpath).with_context(|| format!("reading {}", gpath.display()))?,
-    )
-    .with_context(|| format!("parsing {}", gpath.display()))?;
+    let text = std::fs::read_to_string(&gpath).map_err(|source| Error::Read {
+        path: gpath.clone(),
+        source,
+    })?;
+    let gtsam: Value = serde_json::from_str(&text).map_err(|source| Error::Json {
+        path: gpath.clone(),
+        source,
+    })?;
     let records = gtsam.as_array().cloned().unwrap_or_default();
     let mut names: Vec<String> = if args.all {
         records

@@ -2,10 +2,9 @@
 //! exact scorer vs. a fresh sparse factorisation of each pose graph), and how many
 //! evaluations the local search needs to reach the random search's best.
 
-use super::graph_input::GraphInput;
-use super::plan::{central_node, TableMap};
 use super::Output;
-use anyhow::Context;
+use crate::error::{Context, Result};
+use crate::input::{MapInput, MapOptions, MapSpec};
 use arcroute::euler::CircuitSampler;
 use planner::global::{search, GlobalSearchParams, Problem, SearchKind};
 use reliability::{score_route, RouteGraphParams};
@@ -46,6 +45,9 @@ pub struct Args {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Data folder for the default maps (default: $OSM_ALC_DATA, else ../shared/data).
+    #[arg(long)]
+    data: Option<std::path::PathBuf>,
 }
 
 #[derive(Debug, Serialize)]
@@ -75,18 +77,6 @@ fn thread_cpu_s() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-fn data_dir() -> std::path::PathBuf {
-    if let Ok(d) = std::env::var("OSM_ALC_DATA") {
-        return d.into();
-    }
-    for c in ["../shared/data", "/work/shared/data"] {
-        if std::path::Path::new(c).is_dir() {
-            return c.into();
-        }
-    }
-    "../shared/data".into()
-}
-
 fn load_average() -> f64 {
     std::fs::read_to_string("/proc/loadavg")
         .ok()
@@ -95,17 +85,17 @@ fn load_average() -> f64 {
 }
 
 /// Run `osm-alc bench plan`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let maps: Vec<TableMap> = if args.maps.is_empty() {
-        let dir = data_dir();
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
+    let maps: Vec<MapSpec> = if args.maps.is_empty() {
+        let dir = crate::data::data_dir(args.data.as_deref());
         TABLE1_MAPS
             .iter()
             .map(|s| {
-                let mut m: TableMap = s.parse()?;
+                let mut m: MapSpec = s.parse()?;
                 m.file = dir.join(&m.file);
                 Ok(m)
             })
-            .collect::<Result<_, super::BadInput>>()?
+            .collect::<Result<_>>()?
     } else {
         args.maps
             .iter()
@@ -115,19 +105,18 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let rp = RouteGraphParams::default();
     let mut rows = Vec::new();
     for m in &maps {
-        let base = GraphInput {
-            file: m.file.clone(),
-            profile: "drive".into(),
-            bbox: None,
-            consolidate: None,
-            densify: Some(args.densify),
-            all_components: false,
-            prune_dead_ends: !args.keep_dead_ends,
+        let input = MapInput {
+            spec: m.clone(),
+            options: MapOptions {
+                densify_m: Some(args.densify),
+                prune_dead_ends: !args.keep_dead_ends,
+                ..MapOptions::default()
+            },
         };
-        let g = m.load(&base)?;
-        let start = central_node(&g);
-        let problem =
-            Problem::new(&g, start, &rp).with_context(|| format!("setting up {}", m.name()))?;
+        let g = input.load()?.graph;
+        let start = crate::start::default_start(&g).unwrap_or(0);
+        let problem = Problem::new(&g, start, &rp)
+            .with_context(|| format!("setting up {}", m.short_name()))?;
         // single-thread fast evaluation rate
         let sc = &problem.scorer;
         let mut sampler = CircuitSampler::new(&problem.augmented, start, args.seed)?;
@@ -177,7 +166,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             .find(|(_, d)| *d >= r.best_dopt * (1.0 - 1e-12))
             .map(|h| h.0);
         rows.push(Row {
-            map: m.name(),
+            map: m.short_name(),
             nodes: g.nodes.len(),
             poses: r.poses,
             core_dim: r.core_dim,

@@ -14,7 +14,7 @@
 //! (including the SLAM view) and then lets the robot continue.
 
 use super::Output;
-use anyhow::Context;
+use crate::error::{Context, Result};
 use arcroute::Route;
 use planner::alc::paper::PaperAlc;
 use planner::alc::resistance::ResistanceAlc;
@@ -42,7 +42,7 @@ pub struct Args {
     /// Large map; default `osm/liechtenstein-2013-08-03.osm.pbf` under the data folder.
     #[arg(long)]
     pub large: Option<String>,
-    /// Data folder (default: $OSM_ALC_DATA, else ../shared/data, else /work/shared/data).
+    /// Data folder (default: $OSM_ALC_DATA, else ../shared/data).
     #[arg(long)]
     pub data: Option<PathBuf>,
     /// Distance into the Liechtenstein mission at which its re-plan is timed, metres.
@@ -51,21 +51,6 @@ pub struct Args {
     /// Seed of the missions.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-}
-
-fn data_dir(a: &Args) -> PathBuf {
-    if let Some(d) = &a.data {
-        return d.clone();
-    }
-    if let Ok(d) = std::env::var("OSM_ALC_DATA") {
-        return PathBuf::from(d);
-    }
-    let rel = PathBuf::from("../shared/data");
-    if rel.is_dir() {
-        rel
-    } else {
-        PathBuf::from("/work/shared/data")
-    }
 }
 
 /// Times of one probe.
@@ -126,7 +111,7 @@ impl Strategy for Probe {
     fn name(&self) -> &str {
         "probe"
     }
-    fn decide(&mut self, state: &MissionState<'_>) -> Decision {
+    fn decide(&mut self, state: &MissionState<'_>) -> planner::Result<Decision> {
         let due = self.at_m.first().is_some_and(|&a| state.travelled_m >= a);
         if due {
             self.at_m.remove(0);
@@ -152,7 +137,7 @@ impl Strategy for Probe {
                 resistance_s: median(&res),
             });
         }
-        Decision::Continue
+        Ok(Decision::Continue)
     }
 }
 
@@ -196,36 +181,12 @@ pub struct MissionTime {
     pub online_ape_mean_m: f64,
 }
 
-fn load(spec: &str) -> anyhow::Result<(String, RoadGraph)> {
-    let (file, bbox) = match spec.rsplit_once('@') {
-        Some((f, b)) => {
-            let v: Vec<f64> = b
-                .split(',')
-                .map(|x| x.trim().parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|_| super::BadInput(format!("`{spec}`: bad crop")))?;
-            (f.to_string(), Some(v))
-        }
-        None => (spec.to_string(), None),
-    };
-    let input = super::graph_input::GraphInput {
-        file: PathBuf::from(&file),
-        profile: "drive".into(),
-        bbox,
-        consolidate: None,
-        densify: None,
-        all_components: false,
-        prune_dead_ends: false,
-    };
-    Ok((spec.to_string(), input.load()?))
+fn load(spec: &str) -> Result<(String, RoadGraph)> {
+    let input = crate::input::MapInput::new(spec.parse()?);
+    Ok((spec.to_string(), input.load()?.graph))
 }
 
-fn probe_run(
-    g: &RoadGraph,
-    plan: &Route,
-    at_m: Vec<f64>,
-    seed: u64,
-) -> anyhow::Result<Vec<ProbeTime>> {
+fn probe_run(g: &RoadGraph, plan: &Route, at_m: Vec<f64>, seed: u64) -> Result<Vec<ProbeTime>> {
     let world = World::new(g, &WorldParams::default(), seed)?;
     let mut probe = Probe {
         at_m,
@@ -249,8 +210,8 @@ fn stats(v: &[f64]) -> (f64, f64, f64) {
 }
 
 /// Run `osm-alc bench replan`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let data = data_dir(&args);
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
+    let data = crate::data::data_dir(args.data.as_deref());
     let small_spec = args.small.clone().unwrap_or_else(|| {
         format!(
             "{}@24.9366,60.1641,24.9535,60.1754",
@@ -271,14 +232,16 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
 
     // Small map: a 2.5 km mission into the covering route, 10 probes along it.
     let (small_label, small) = load(&small_spec).context("small map")?;
-    let cpp = arcroute::cpp::chinese_postman(&small, super::experiment::central_node(&small))?;
+    let cpp =
+        arcroute::cpp::chinese_postman(&small, crate::start::default_start(&small).unwrap_or(0))?;
     let route = prefix_by_len(&small, &cpp.route, 2500.0);
     let at: Vec<f64> = (1..=10).map(|i| 240.0 * i as f64).collect();
     let small_times = probe_run(&small, &route, at, args.seed)?;
 
     // Whole missions with ALC on a map with a global route of about 1.7 km.
     let (_, mmap) = load(&mission_spec).context("mission map")?;
-    let plan = super::experiment::plan_for(&mmap, 2000)?;
+    let plan =
+        crate::plan::experiment_plan(&mmap, crate::start::default_start(&mmap).unwrap_or(0), 2000)?;
     let mut missions = Vec::new();
     for name in ["none", "paper", "resistance"] {
         let world = World::new(&mmap, &WorldParams::default(), args.seed)?;
@@ -306,7 +269,8 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
 
     // Large map: a mission that stops `large_at_m` + 200 m into the covering route.
     let (large_label, large) = load(&large_spec).context("large map")?;
-    let cpp = arcroute::cpp::chinese_postman(&large, super::experiment::central_node(&large))?;
+    let cpp =
+        arcroute::cpp::chinese_postman(&large, crate::start::default_start(&large).unwrap_or(0))?;
     let route = prefix_by_len(&large, &cpp.route, args.large_at_m + 200.0);
     let large_times = probe_run(&large, &route, vec![args.large_at_m], args.seed)?;
 

@@ -3,7 +3,7 @@
 //! 50–150 nodes.
 
 use super::Output;
-use anyhow::Context;
+use crate::error::{Context, Result};
 use arcroute::cpp::{chinese_postman_with, CppOptions};
 use arcroute::euler::CircuitSampler;
 use rayon::prelude::*;
@@ -30,7 +30,7 @@ pub const SAMPLER_GRAPHS: &[&str] = &[
 /// Arguments of `osm-alc bench route`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Shared data folder (default: $OSM_ALC_DATA, else ../shared/data from the repository).
+    /// Shared data folder (default: $OSM_ALC_DATA, else ../shared/data).
     #[arg(long)]
     data: Option<PathBuf>,
     /// Timed repetitions of each Chinese Postman (the median is reported).
@@ -88,17 +88,7 @@ struct Report {
     sampler: Vec<SamplerRow>,
 }
 
-fn data_dir(arg: &Option<PathBuf>) -> PathBuf {
-    if let Some(d) = arg {
-        return d.clone();
-    }
-    if let Some(d) = std::env::var_os("OSM_ALC_DATA") {
-        return PathBuf::from(d);
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data")
-}
-
-fn load(data: &Path, name: &str) -> anyhow::Result<roadgraph::RoadGraph> {
+fn load(data: &Path, name: &str) -> Result<roadgraph::RoadGraph> {
     let path = data.join("graphs").join(format!("{name}_edges.csv"));
     let mut opts = roadgraph::BuildOptions::default();
     opts.largest_component = false;
@@ -120,8 +110,8 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Run `osm-alc bench route`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let data = data_dir(&args.data);
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
+    let data = crate::data::data_dir(args.data.as_deref());
     let reference: Vec<serde_json::Value> =
         std::fs::read_to_string(data.join("reference/cpp.json"))
             .ok()
@@ -139,7 +129,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
                 runs.push((t.elapsed().as_secs_f64(), s.timings));
                 last = Some(s);
             }
-            let s = last.context("no run")?;
+            let s = last.ok_or_else(|| super::bad("--repeat", "no run"))?;
             let total_s = median(runs.iter().map(|r| r.0).collect());
             let r = reference.iter().find(|r| {
                 r["edges_csv"]

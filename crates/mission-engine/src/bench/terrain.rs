@@ -1,7 +1,8 @@
 //! `osm-alc bench terrain` (also `osm-alc terrain bench`): the LAS experiment and the KITTI
 //! throughput next to the scikit-learn reference (`reference/sklearn_rf.json`).
 
-use super::{BadInput, Output};
+use super::Output;
+use crate::error::Result;
 use serde::Serialize;
 use serde_json::Value;
 use std::path::PathBuf;
@@ -39,14 +40,9 @@ struct Run {
     target_scans_per_s: f64,
 }
 
-fn data_dir(arg: Option<PathBuf>) -> PathBuf {
-    arg.or_else(|| std::env::var_os("OSM_ALC_DATA").map(PathBuf::from))
-        .unwrap_or_else(|| PathBuf::from("../shared/data"))
-}
-
 /// Run `osm-alc bench terrain`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let dir = data_dir(args.data);
+pub fn run(args: Args, out: Output) -> Result<super::Report> {
+    let dir = crate::data::data_dir(args.data.as_deref());
     let las_dir = dir.join("lidar/las");
     let las: Vec<PathBuf> = [
         "pdal_4_6_crop.las",
@@ -61,17 +57,19 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         .map(|i| kitti_dir.join(format!("{i:06}.bin")))
         .collect();
     if let Some(missing) = las.iter().chain(&scans).find(|p| !p.exists()) {
-        return Err(BadInput(format!(
-            "benchmark data {} not found (give --data DIR holding lidar/las and lidar/kitti_odometry_seq00_velodyne)",
-            missing.display()
-        ))
-        .into());
+        return Err(super::bad(
+            "--data",
+            format!(
+                "benchmark data {} not found (give --data DIR holding lidar/las and lidar/kitti_odometry_seq00_velodyne)",
+                missing.display()
+            ),
+        ));
     }
     let reference: Option<Value> = std::fs::read_to_string(dir.join("reference/sklearn_rf.json"))
         .ok()
         .and_then(|s| serde_json::from_str(&s).ok());
     let voxels = match &args.voxel {
-        Some(v) => vec![VoxelSpec::parse(v).map_err(|e| BadInput(format!("--voxel: {e}")))?],
+        Some(v) => vec![VoxelSpec::parse(v).map_err(|e| super::bad("--voxel", e.to_string()))?],
         None => vec![VoxelSpec::cube(0.2), VoxelSpec::column(1.0)],
     };
     let mut runs = Vec::new();

@@ -1,6 +1,8 @@
-//! `osm-alc bench`: benchmarks of each part, printed next to the reference figures.
+//! `osm-alc bench`: benchmarks of each part, printed next to the reference figures
+//! (`mission_engine::bench`).
 
 use super::Output;
+use mission_engine::bench;
 
 /// Arguments of `osm-alc bench`.
 #[derive(clap::Args, Debug)]
@@ -12,33 +14,43 @@ pub struct Args {
 #[derive(clap::Subcommand, Debug)]
 enum What {
     /// Load + build + simplify real OSM files, with peak memory.
-    Graph(super::bench_graph::Args),
+    Graph(bench::graph::Args),
     /// Chinese Postman and circuit sampling.
-    Route(super::bench_route::Args),
+    Route(bench::route::Args),
     /// Pose-graph optimisation and marginals.
-    Pgo(super::bench_pgo::Args),
+    Pgo(bench::pgo::Args),
     /// Terrain features and random-forest throughput.
-    Terrain(super::bench_terrain::Args),
+    Terrain(bench::terrain::Args),
     /// Guidance pipeline per frame.
-    Guide(super::bench_guide::Args),
+    Guide(bench::guide::Args),
     /// Global route search evaluations per second.
-    Plan(super::bench_plan::Args),
+    Plan(bench::plan::Args),
     /// Active-loop-closure re-planning and whole missions.
-    Replan(super::bench_replan::Args),
+    Replan(bench::replan::Args),
     /// A whole mission with the split between motion, SLAM and covariance.
-    Mission(super::bench_mission::Args),
+    Mission(bench::mission::Args),
+}
+
+/// Print a benchmark's report.
+pub fn print(r: bench::Report, out: Output) -> anyhow::Result<()> {
+    match r.json {
+        serde_json::Value::Null => super::print_stdout(&r.human),
+        v => out.emit(&v, || r.human),
+    }
 }
 
 /// Run `osm-alc bench`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    match args.what {
-        What::Graph(a) => super::bench_graph::run(a, out),
-        What::Route(a) => super::bench_route::run(a, out),
-        What::Pgo(a) => super::bench_pgo::run(a, out),
-        What::Terrain(a) => super::bench_terrain::run(a, out),
-        What::Guide(a) => super::bench_guide::run(a, out),
-        What::Plan(a) => super::bench_plan::run(a, out),
-        What::Replan(a) => super::bench_replan::run(a, out),
-        What::Mission(a) => super::bench_mission::run(a, out),
-    }
+    let o = bench::Output { json: out.json };
+    let r = match args.what {
+        What::Graph(a) => bench::graph::run(a, o),
+        What::Route(a) => bench::route::run(a, o),
+        What::Pgo(a) => bench::pgo::run(a, o),
+        What::Terrain(a) => bench::terrain::run(a, o),
+        What::Guide(a) => bench::guide::run(a, o),
+        What::Plan(a) => bench::plan::run(a, o),
+        What::Replan(a) => bench::replan::run(a, o),
+        What::Mission(a) => bench::mission::run(a, o),
+    }?;
+    print(r, out)
 }

@@ -1,17 +1,10 @@
 //! `osm-alc demo`: the main job on the built-in synthetic city — global plan, one mapping
 //! mission per strategy (side by side, in parallel), report and summary table.
 
-use super::simulate::{
-    cpp_plan, progress_bar, run_with_progress, write_mission_files, GlobalPlan, SimConfig,
-};
-use super::{BadInput, Output};
-use anyhow::Context;
-use rayon::prelude::*;
-use roadgraph::RoadGraph;
-use serde::Serialize;
-use sim::world::World;
+use super::Output;
+use mission_engine::mission::{DemoRequest, SimConfig};
+use sim::mission::{MissionResult, Progress};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Arguments of `osm-alc demo`.
 #[derive(clap::Args, Debug)]
@@ -28,163 +21,86 @@ pub struct Args {
     /// Use the plain Chinese Postman circuit instead of the D-optimal circuit search.
     #[arg(long)]
     pub cpp: bool,
+    /// Start node: an index, `osm:ID` or `central` (the node nearest the nodes' centroid).
+    #[arg(long, default_value = "central")]
+    pub start: String,
     /// Optional JSON config `{"mission": …, "world": …}` (see docs/sim.md).
     #[arg(long)]
     pub config: Option<PathBuf>,
 }
 
-/// Evaluation budget of the global search in `demo` and `simulate --plan search`.
-pub const SEARCH_ATTEMPTS: usize = 20_000;
-
-/// The D-optimality global plan from `start` (`planner::global::search`, local search with
-/// [`SEARCH_ATTEMPTS`] evaluations), or the CPP circuit when the search fails.
-pub fn search_plan(g: &RoadGraph, start: usize, seed: u64) -> anyhow::Result<GlobalPlan> {
-    let params = planner::global::GlobalSearchParams {
-        attempts: SEARCH_ATTEMPTS,
-        seed,
-        ..Default::default()
+/// A progress bar over the plan length in metres (hidden when stderr is not a terminal).
+pub fn progress_bar(
+    mp: Option<&indicatif::MultiProgress>,
+    name: &str,
+    hidden: bool,
+) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(1);
+    let pb = match mp {
+        Some(m) => m.add(pb),
+        None => pb,
     };
-    match planner::global::search(g, start, &params) {
-        Ok(p) => Ok(GlobalPlan {
-            how: format!(
-                "D-optimal covering circuit ({:?} search, {} evaluations, {} distinct): {:.0} m, \
-                 D-opt {:.4e} (CPP circuit {:.4e}, worst {:.4e})",
-                p.search,
-                p.attempts,
-                p.distinct_solutions,
-                p.length_m,
-                p.best_dopt,
-                p.cpp_dopt,
-                p.worst_dopt
-            ),
-            route: p.route,
-        }),
-        Err(e) => {
-            tracing::warn!("global search failed ({e}); using the Chinese Postman circuit");
-            let mut p = cpp_plan(g, start)?;
-            p.how = format!("{} (global search failed: {e})", p.how);
-            Ok(p)
-        }
+    if hidden {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let style =
+        indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:30}] {pos:>6}/{len} m  {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> ");
+    pb.set_style(style);
+    pb.set_prefix(name.to_string());
+    pb
+}
+
+/// Show a mission's progress on its bar (every 25 keyframes).
+pub fn show(pb: &indicatif::ProgressBar, p: &Progress) {
+    if p.keyframes % 25 == 0 {
+        pb.set_length(p.plan_m.max(p.travelled_m).round() as u64);
+        pb.set_position(p.travelled_m as u64);
+        pb.set_message(format!(
+            "{} closures, {} replans",
+            p.loop_closures, p.replans
+        ));
     }
 }
 
-#[derive(Serialize)]
-struct Summary {
-    out: String,
-    report: String,
-    map: String,
-    plan: String,
-    plan_length_m: f64,
-    wall_s: f64,
-    missions: Vec<report::table::SummaryRow>,
+/// Finish a mission's bar with its figures.
+pub fn finish(pb: &indicatif::ProgressBar, r: &MissionResult) {
+    pb.set_position(pb.length().unwrap_or(0));
+    pb.finish_with_message(format!(
+        "{} closures, {} replans, online APE rmse {:.2} m",
+        r.metrics.loop_closures, r.metrics.replans, r.metrics.online_ape.rmse
+    ));
 }
 
 /// Run `osm-alc demo`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let t0 = Instant::now();
-    let cfg = match &args.config {
+    let config = match &args.config {
         Some(p) => SimConfig::read(p)?,
         None => SimConfig::default(),
     };
-    cfg.mission
-        .validate()
-        .map_err(|e| BadInput(format!("mission parameters: {e}")))?;
-    let names: Vec<String> = match &args.strategies {
-        Some(v) => v.clone(),
-        None => planner::STRATEGY_NAMES
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+    let req = DemoRequest {
+        out: args.out.clone(),
+        seed: args.seed,
+        strategies: args.strategies,
+        cpp: args.cpp,
+        start: args.start.parse()?,
+        config,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
     };
-    for n in &names {
-        planner::make_strategy(n)?;
-    }
-    if names.is_empty() {
-        return Err(BadInput("--strategies: give at least one strategy".into()).into());
-    }
-    let city = roadgraph::synthetic::CityParams::demo();
-    let g = roadgraph::synthetic::city(&city).context("building the demo city")?;
-    let start = 0;
-    let t_plan = Instant::now();
-    let plan = if args.cpp {
-        cpp_plan(&g, start)?
-    } else {
-        search_plan(&g, start, args.seed)?
-    };
-    let plan_s = t_plan.elapsed().as_secs_f64();
-    let world = World::new(&g, &cfg.world, args.seed)?;
-
     let mp = indicatif::MultiProgress::new();
-    if out.json {
-        mp.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let bars: Vec<_> = names
+    let bars: Vec<_> = (req.names()?)
         .iter()
-        .map(|n| progress_bar(Some(&mp), n, plan.route.length_m))
+        .map(|n| progress_bar(Some(&mp), n, out.json))
         .collect();
-    let t_missions = Instant::now();
-    let results = names
-        .par_iter()
-        .zip(bars.par_iter())
-        .map(|(n, pb)| run_with_progress(&g, &world, &plan.route, n, &cfg.mission, args.seed, pb))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let missions_s = t_missions.elapsed().as_secs_f64();
-    for r in &results {
-        write_mission_files(&args.out.join(report::plots::sanitize(&r.strategy)), r)?;
+    let s = mission_engine::mission::demo(&req, &|i, p| show(&bars[i], p))?;
+    for pb in &bars {
+        pb.finish_and_clear();
     }
-    let refs: Vec<&sim::mission::MissionResult> = results.iter().collect();
-    let facts = vec![
-        (
-            "map".to_string(),
-            format!(
-                "built-in synthetic city (seed {}, {} intersections target): {} nodes, {} edges, {:.0} m of road, {} hard-terrain edges",
-                city.seed,
-                city.intersections,
-                g.nodes.len(),
-                g.edges.len(),
-                g.total_length_m(),
-                (0..g.edges.len()).filter(|&e| world.edge_is_hard(e)).count()
-            ),
-        ),
-        ("global plan".to_string(), format!("{} (planned in {:.2} s)", plan.how, plan_s)),
-        ("strategies".to_string(), names.join(", ")),
-        ("seed".to_string(), args.seed.to_string()),
-        ("missions wall time".to_string(), format!("{missions_s:.2} s (in parallel)")),
-        ("command".to_string(), std::env::args().collect::<Vec<_>>().join(" ")),
-    ];
-    let html = report::write_report(
-        &args.out,
-        &report::ReportInput {
-            title: "osm-alc demo: active loop closure on the synthetic city".into(),
-            graph: Some(&g),
-            world: Some(&world),
-            results: refs.clone(),
-            facts,
-        },
-    )?;
-    let wall_s = t0.elapsed().as_secs_f64();
-    let summary = Summary {
-        out: args.out.display().to_string(),
-        report: html.display().to_string(),
-        map: format!(
-            "synthetic city: {} nodes, {} edges, {:.0} m",
-            g.nodes.len(),
-            g.edges.len(),
-            g.total_length_m()
-        ),
-        plan: plan.how.clone(),
-        plan_length_m: plan.route.length_m,
-        wall_s,
-        missions: report::table::summary_rows(&refs),
-    };
-    out.emit(&summary, || {
+    out.emit(&s, || {
         format!(
             "{}\nplan: {}\n\n{}\n\nreport: {}\nwall time {:.1} s",
-            summary.map,
-            summary.plan,
-            report::table::summary_text(&refs),
-            summary.report,
-            wall_s
+            s.map, s.plan, s.text, s.report, s.wall_s
         )
     })
 }

@@ -1,25 +1,21 @@
-//! One module per subcommand; each owns its `Args` and `run`.
+//! One module per subcommand; each owns its `Args` and `run`: parse → call
+//! `mission_engine` (or a library) → print.
 
 pub mod bench;
-pub mod bench_graph;
-pub mod bench_guide;
-pub mod bench_mission;
-pub mod bench_pgo;
-pub mod bench_plan;
-pub mod bench_replan;
-pub mod bench_route;
-pub mod bench_terrain;
 pub mod demo;
 pub mod eval;
 pub mod experiment;
 pub mod graph;
-pub mod graph_input;
 pub mod guide;
+pub mod map_args;
 pub mod pgo;
 pub mod plan;
 pub mod route;
 pub mod simulate;
 pub mod terrain;
+
+use mission_engine::StartNode;
+use std::io::Write as _;
 
 /// How a command prints its figures.
 #[derive(Debug, Clone, Copy)]
@@ -29,50 +25,58 @@ pub struct Output {
 }
 
 impl Output {
-    /// Print `value` as pretty JSON when `--json` is set, otherwise print `human()`.
+    /// Print `value` as pretty JSON when `--json` is set, otherwise print `human()`. A closed
+    /// stdout or a full disk is an error (exit 1 with a message), never a panic.
     pub fn emit<T: serde::Serialize>(
         &self,
         value: &T,
         human: impl FnOnce() -> String,
     ) -> anyhow::Result<()> {
-        if self.json {
-            println!("{}", serde_json::to_string_pretty(value)?);
+        let text = if self.json {
+            mission_engine::output::to_json(value)?
         } else {
-            println!("{}", human());
-        }
-        Ok(())
+            human()
+        };
+        print_stdout(&text)
     }
 }
 
-/// Marks an error as caused by the user's input (exit code 2).
-#[derive(Debug)]
-pub struct BadInput(pub String);
+/// Write `text` and a newline to stdout and flush, reporting a failure as an error.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{text}")
+        .and_then(|()| out.flush())
+        .map_err(|source| mission_engine::Error::Write {
+            path: "standard output".into(),
+            source,
+        })?;
+    Ok(())
+}
 
-impl std::fmt::Display for BadInput {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+/// `--start` / `--start-near` as a start node.
+pub fn start_node(start: &str, near: Option<&str>) -> mission_engine::Result<StartNode> {
+    match near {
+        Some(n) => StartNode::near(n),
+        None => start.parse(),
     }
 }
-impl std::error::Error for BadInput {}
 
-/// Exit code for an error: 2 when the error chain holds an input error (a library error,
-/// an I/O error or [`BadInput`]), 1 otherwise.
+/// Exit code of an error: 2 bad input, 3 numerical failure, 1 anything else
+/// ([`mission_engine::error::class_of_chain`]).
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    let input = e.chain().any(|c| {
-        c.is::<BadInput>()
-            || c.is::<std::io::Error>()
-            || c.is::<::roadgraph::Error>()
-            || c.is::<::arcroute::Error>()
-            || c.is::<::reliability::Error>()
-            || c.is::<::planner::Error>()
-            || c.is::<::posegraph::Error>()
-            || c.is::<::terrain::Error>()
-            || c.is::<::guidance::Error>()
-            || c.is::<::sim::Error>()
-    });
-    if input {
-        2
-    } else {
-        1
+    mission_engine::error::class_of_chain(e.chain()).exit_code()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn exit_code_by_class() {
+        use super::*;
+        let e = anyhow::Error::from(reliability::Error::NotPositiveDefinite { pivot: 1, dim: 2 })
+            .context("planning");
+        assert_eq!(exit_code(&e), 3);
+        assert_eq!(exit_code(&anyhow::anyhow!("internal")), 1);
+        let e: anyhow::Error = mission_engine::Error::option("--seeds", "0").into();
+        assert_eq!(exit_code(&e), 2);
     }
 }

@@ -1,14 +1,12 @@
 //! `osm-alc plan`: global route search (paper Eq. 5) — the covering circuit whose pose graph
 //! is most reliable — and the paper's Table 1 (`--table`).
 
-use super::graph_input::GraphInput;
-use super::{BadInput, Output};
-use anyhow::Context;
-use planner::global::{
-    search_with_progress, GlobalPlan, GlobalSearchParams, SearchKind, SearchProgress,
-};
+use super::map_args::{components, MapArgs};
+use super::Output;
+use mission_engine::plan::PlanRequest;
+use mission_engine::{Error, MapSpec};
+use planner::global::{GlobalSearchParams, SearchProgress};
 use reliability::{OdometryNoise, RouteGraphParams};
-use serde::Serialize;
 use std::path::PathBuf;
 
 /// Arguments of `osm-alc plan`.
@@ -19,22 +17,19 @@ osm-alc plan --table a.osm@11.12,49.46,11.13,49.47 b.osm.gz --densify 20 --attem
 )]
 pub struct Args {
     #[command(flatten)]
-    graph: GraphInput,
+    map: MapArgs,
+    /// Keep every connected component instead of only the largest.
+    #[arg(long)]
+    all_components: bool,
     /// Table 1 mode: FILE and these further maps, each `FILE[@MIN_LON,MIN_LAT,MAX_LON,MAX_LAT]`.
     #[arg(requires = "table", value_name = "MAP[@BBOX]")]
     more_maps: Vec<String>,
-    /// Start node index (default: the node nearest the centre of the graph).
-    #[arg(long, conflicts_with = "start_near")]
-    start: Option<usize>,
+    /// Start node: an index, `osm:ID` or `central` (the node nearest the nodes' centroid).
+    #[arg(long, conflicts_with = "start_near", default_value = "central")]
+    start: String,
     /// Start at the node nearest LAT,LON (degrees).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        num_args = 2,
-        allow_hyphen_values = true,
-        value_name = "LAT,LON"
-    )]
-    start_near: Option<Vec<f64>>,
+    #[arg(long, allow_hyphen_values = true, value_name = "LAT,LON")]
+    start_near: Option<String>,
     /// Budget of candidate evaluations (random: circuits sampled).
     #[arg(long, default_value_t = 100_000)]
     attempts: usize,
@@ -44,7 +39,7 @@ pub struct Args {
     /// Seed of all randomness.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Write the best circuit as GeoJSON (LineString with the figures as properties).
+    /// Write the best circuit: `.geojson` (figures as collection properties), `.gpx` or `.csv`.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Loop-closure edge weight (the authors used 100).
@@ -70,53 +65,26 @@ pub struct Args {
     table_out: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct PlanJson<'a> {
-    map: String,
-    nodes: usize,
-    edges: usize,
-    start: usize,
-    search: SearchKind,
-    best_dopt: f64,
-    worst_dopt: f64,
-    cpp_dopt: f64,
-    best_log_det: f64,
-    best_dopt_per_m: f64,
-    attempts: usize,
-    distinct_solutions: usize,
-    converged: bool,
-    elapsed_s: f64,
-    evaluations_per_s: f64,
-    length_m: f64,
-    poses: usize,
-    core_dim: usize,
-    out: Option<&'a PathBuf>,
-}
-
-fn route_params(a: &Args) -> anyhow::Result<RouteGraphParams> {
-    let p = RouteGraphParams {
-        odometry: OdometryNoise::PerMetre {
-            sigma_xy_m: a.sigma_xy,
-            sigma_yaw_rad: a.sigma_yaw,
+fn params(a: &Args) -> anyhow::Result<GlobalSearchParams> {
+    Ok(GlobalSearchParams {
+        attempts: a.attempts,
+        seed: a.seed,
+        search: a
+            .search
+            .parse()
+            .map_err(|e| Error::option("--search", format!("{e}")))?,
+        route_graph: RouteGraphParams {
+            odometry: OdometryNoise::PerMetre {
+                sigma_xy_m: a.sigma_xy,
+                sigma_yaw_rad: a.sigma_yaw,
+            },
+            loop_weight: a.loop_weight,
+            keyframe_spacing_m: a.keyframe_spacing,
+            ..Default::default()
         },
-        loop_weight: a.loop_weight,
-        keyframe_spacing_m: a.keyframe_spacing,
+        batch: a.batch,
         ..Default::default()
-    };
-    p.validate()
-        .map_err(|e| BadInput(format!("pose-graph parameters: {e}")))?;
-    Ok(p)
-}
-
-/// The node nearest the centre of the graph's extent (the default start).
-pub fn central_node(g: &roadgraph::RoadGraph) -> usize {
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for n in &g.nodes {
-        lo = [lo[0].min(n.x_m), lo[1].min(n.y_m)];
-        hi = [hi[0].max(n.x_m), hi[1].max(n.y_m)];
-    }
-    g.nearest_node_xy(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]))
-        .unwrap_or(0)
+    })
 }
 
 fn progress_bar(budget: usize, hidden: bool) -> indicatif::ProgressBar {
@@ -133,361 +101,47 @@ fn progress_bar(budget: usize, hidden: bool) -> indicatif::ProgressBar {
     pb
 }
 
-/// Run one search with a progress bar.
-pub fn run_search(
-    g: &roadgraph::RoadGraph,
-    start: usize,
-    params: &GlobalSearchParams,
-    hidden: bool,
-) -> anyhow::Result<GlobalPlan> {
-    let pb = progress_bar(params.attempts, hidden);
-    let cb = |p: SearchProgress| {
+/// Run `osm-alc plan`.
+pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    let params = params(&args)?;
+    let pb = progress_bar(params.attempts, out.json);
+    let progress = |p: SearchProgress| {
         pb.set_position(p.evaluations as u64);
         pb.set_message(format!(
             "best D-opt {:.5}, {} distinct",
             p.best_dopt, p.distinct_solutions
         ));
     };
-    let r = search_with_progress(g, start, params, &cb);
-    pb.finish_and_clear();
-    Ok(r?)
-}
-
-/// Write a route as a GeoJSON LineString (WGS84) with properties.
-pub fn write_route_geojson(
-    g: &roadgraph::RoadGraph,
-    route: &arcroute::Route,
-    props: serde_json::Value,
-    path: &std::path::Path,
-) -> anyhow::Result<()> {
-    let mut coords: Vec<[f64; 2]> = Vec::new();
-    for s in &route.steps {
-        let e = &g.edges[s.edge];
-        let pts: Box<dyn Iterator<Item = &[f64; 2]>> = if s.forward {
-            Box::new(e.geometry.iter())
-        } else {
-            Box::new(e.geometry.iter().rev())
-        };
-        for p in pts {
-            let (lat, lon) = g.projection.inverse(p[0], p[1]);
-            if coords.last() != Some(&[lon, lat]) {
-                coords.push([lon, lat]);
-            }
-        }
-    }
-    let value = serde_json::json!({
-        "type": "FeatureCollection",
-        "features": [{
-            "type": "Feature",
-            "geometry": {"type": "LineString", "coordinates": coords},
-            "properties": props,
-        }]
-    });
-    std::fs::write(path, serde_json::to_string(&value)?)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
-}
-
-/// Run `osm-alc plan`.
-pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     if args.table {
-        return run_table(&args, out);
-    }
-    let gi = &args.graph;
-    let search: SearchKind = args
-        .search
-        .parse()
-        .map_err(|e| BadInput(format!("--search: {e}")))?;
-    let g = gi.load()?;
-    if g.nodes.is_empty() {
-        return Err(BadInput(format!("{}: the graph has no nodes", gi.file.display())).into());
-    }
-    let start = match (&args.start, &args.start_near) {
-        (Some(s), _) => {
-            if *s >= g.nodes.len() {
-                return Err(BadInput(format!(
-                    "--start {s}: the graph has {} nodes",
-                    g.nodes.len()
-                ))
-                .into());
+        let comps = components(args.all_components);
+        let specs = std::iter::once(&args.map.file).chain(&args.more_maps);
+        let maps: Vec<MapSpec> = specs
+            .map(|s| args.map.input_for(s, comps).map(|m| m.spec))
+            .collect::<Result<_, _>>()?;
+        let options = args.map.options(comps);
+        let mut on_row = |r: &mission_engine::table1::TableRow| {
+            if !out.json {
+                eprintln!("{}: done ({} nodes, {:.2} s)", r.map, r.nodes, r.time_s);
             }
-            *s
+        };
+        let rows = mission_engine::table1::run(&maps, &options, &params, &progress, &mut on_row)?;
+        pb.finish_and_clear();
+        if let Some(p) = &args.table_out {
+            let argv: Vec<String> = std::iter::once("osm-alc".to_string())
+                .chain(std::env::args().skip(1))
+                .collect();
+            let doc = mission_engine::table1::document(&argv.join(" "), &rows);
+            mission_engine::output::write_file(p, doc.as_bytes())?;
         }
-        (None, Some(ll)) => g.nearest_node(ll[0], ll[1]).unwrap_or(0),
-        (None, None) => central_node(&g),
+        return out.emit(&rows, || mission_engine::table1::markdown(&rows));
+    }
+    let req = PlanRequest {
+        map: args.map.input(components(args.all_components))?,
+        start: super::start_node(&args.start, args.start_near.as_deref())?,
+        params,
+        out: args.out,
     };
-    let params = GlobalSearchParams {
-        attempts: args.attempts,
-        seed: args.seed,
-        search,
-        route_graph: route_params(&args)?,
-        batch: args.batch,
-        ..Default::default()
-    };
-    let plan = run_search(&g, start, &params, out.json)
-        .with_context(|| format!("planning on {}", gi.file.display()))?;
-    let json = PlanJson {
-        map: gi.file.display().to_string(),
-        nodes: g.nodes.len(),
-        edges: g.edges.len(),
-        start,
-        search,
-        best_dopt: plan.best_dopt,
-        worst_dopt: plan.worst_dopt,
-        cpp_dopt: plan.cpp_dopt,
-        best_log_det: plan.best_log_det,
-        best_dopt_per_m: plan.best_dopt_per_m,
-        attempts: plan.attempts,
-        distinct_solutions: plan.distinct_solutions,
-        converged: plan.converged,
-        elapsed_s: plan.elapsed_s,
-        evaluations_per_s: plan.evaluations_per_s,
-        length_m: plan.length_m,
-        poses: plan.poses,
-        core_dim: plan.core_dim,
-        out: args.out.as_ref(),
-    };
-    if let Some(p) = &args.out {
-        write_route_geojson(&g, &plan.route, serde_json::to_value(&json)?, p)?;
-    }
-    out.emit(&json, || {
-        format!(
-            "{}: {} nodes, {} edges, start {start}\n\
-             search {:?}: best D-opt {:.6} (worst {:.6}, CPP circuit {:.6}; ratio best/worst {:.3})\n\
-             {} evaluations, {} distinct circuits{}, {:.2} s ({:.0} evaluations/s; paper: 443/s)\n\
-             route {:.0} m, {} poses, core matrix {}×{}{}",
-            json.map,
-            json.nodes,
-            json.edges,
-            search,
-            plan.best_dopt,
-            plan.worst_dopt,
-            plan.cpp_dopt,
-            plan.best_dopt / plan.worst_dopt,
-            plan.attempts,
-            plan.distinct_solutions,
-            if plan.converged { " (converged)" } else { "" },
-            plan.elapsed_s,
-            plan.evaluations_per_s,
-            plan.length_m,
-            plan.poses,
-            plan.core_dim,
-            plan.core_dim,
-            args.out.as_ref().map(|p| format!("\nwrote {}", p.display())).unwrap_or_default()
-        )
-    })
-}
-
-/// One map of Table 1: `FILE` or `FILE@MIN_LON,MIN_LAT,MAX_LON,MAX_LAT`.
-#[derive(Debug, Clone)]
-pub struct TableMap {
-    /// The file.
-    pub file: PathBuf,
-    /// Optional crop.
-    pub bbox: Option<[f64; 4]>,
-}
-
-impl std::str::FromStr for TableMap {
-    type Err = BadInput;
-    fn from_str(s: &str) -> Result<Self, BadInput> {
-        match s.rsplit_once('@') {
-            None => Ok(TableMap {
-                file: s.into(),
-                bbox: None,
-            }),
-            Some((f, b)) => {
-                let v: Vec<f64> = b
-                    .split(',')
-                    .map(|x| x.trim().parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| {
-                        BadInput(format!("`{s}`: the bbox after @ must be four numbers"))
-                    })?;
-                let bbox: [f64; 4] = v.try_into().map_err(|_| {
-                    BadInput(format!(
-                        "`{s}`: the bbox after @ must be MIN_LON,MIN_LAT,MAX_LON,MAX_LAT"
-                    ))
-                })?;
-                Ok(TableMap {
-                    file: f.into(),
-                    bbox: Some(bbox),
-                })
-            }
-        }
-    }
-}
-
-impl TableMap {
-    /// Load with the command line's graph options, this map's file and crop.
-    pub fn load(&self, base: &GraphInput) -> anyhow::Result<roadgraph::RoadGraph> {
-        let mut gi = base.clone();
-        gi.file = self.file.clone();
-        if let Some(b) = self.bbox {
-            gi.bbox = Some(b.to_vec());
-        }
-        gi.load()
-    }
-
-    /// Short name: file stem.
-    pub fn name(&self) -> String {
-        let s = self
-            .file
-            .file_name()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
-        s.split('.').next().unwrap_or(&s).to_string()
-    }
-}
-
-/// One row of Table 1 plus our local search.
-#[derive(Debug, Clone, Serialize)]
-pub struct TableRow {
-    /// Map name.
-    pub map: String,
-    /// The crop used.
-    pub bbox: Option<[f64; 4]>,
-    /// Best D-opt of the random search (paper: Max).
-    pub max: f64,
-    /// Worst D-opt of the random search (paper: Min).
-    pub min: f64,
-    /// Road-graph nodes.
-    pub nodes: usize,
-    /// Poses of the pose graph.
-    pub poses: usize,
-    /// Random-search attempts.
-    pub attempts: usize,
-    /// Distinct circuits found.
-    pub solutions: usize,
-    /// Whether the distinct count converged before the budget.
-    pub converged: bool,
-    /// Random-search wall time, seconds.
-    pub time_s: f64,
-    /// Random-search evaluations per second.
-    pub evaluations_per_s: f64,
-    /// Route length, metres.
-    pub length_m: f64,
-    /// Best D-opt of the local search with a tenth of the budget.
-    pub local_best: f64,
-    /// Evaluations the local search needed to reach the random search's best (None: never).
-    pub local_evals_to_random_best: Option<usize>,
-    /// Local search budget.
-    pub local_budget: usize,
-}
-
-/// Run the random search and the local search (a tenth of the budget) on one map.
-pub fn table_row(
-    map: &TableMap,
-    g: &roadgraph::RoadGraph,
-    params: &GlobalSearchParams,
-    hidden: bool,
-) -> anyhow::Result<TableRow> {
-    let start = central_node(g);
-    let rp = GlobalSearchParams {
-        search: SearchKind::Random,
-        ..params.clone()
-    };
-    let r = run_search(g, start, &rp, hidden)
-        .with_context(|| format!("random search on {}", map.name()))?;
-    let local_budget = (r.attempts / 10).max(1);
-    let lp = GlobalSearchParams {
-        search: SearchKind::Local,
-        attempts: local_budget,
-        ..params.clone()
-    };
-    let l = run_search(g, start, &lp, hidden)
-        .with_context(|| format!("local search on {}", map.name()))?;
-    let reach = l
-        .history
-        .iter()
-        .find(|(_, d)| *d >= r.best_dopt * (1.0 - 1e-12))
-        .map(|h| h.0);
-    Ok(TableRow {
-        map: map.name(),
-        bbox: map.bbox,
-        max: r.best_dopt,
-        min: r.worst_dopt,
-        nodes: g.nodes.len(),
-        poses: r.poses,
-        attempts: r.attempts,
-        solutions: r.distinct_solutions,
-        converged: r.converged,
-        time_s: r.elapsed_s,
-        evaluations_per_s: r.evaluations_per_s,
-        length_m: r.length_m,
-        local_best: l.best_dopt,
-        local_evals_to_random_best: reach,
-        local_budget,
-    })
-}
-
-/// Markdown of Table 1.
-pub fn table_markdown(rows: &[TableRow]) -> String {
-    let mut s = String::from(
-        "| Map | Max | Min | Max/Min | τ max/min | #Nodes | #Poses | Route (m) | #Attempts | #Solutions | Time (s) | eval/s | Local best (1/10 budget) | Local evals to reach Max |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for r in rows {
-        s += &format!(
-            "| {} | {:.4} | {:.4} | {:.4} | {:.3} | {} | {} | {:.0} | {} | {}{} | {:.2} | {:.0} | {:.4} | {} |\n",
-            r.map,
-            r.max,
-            r.min,
-            r.max / r.min,
-            ((r.max / r.min).ln() * (r.poses - 1) as f64).exp(),
-            r.nodes,
-            r.poses,
-            r.length_m,
-            r.attempts,
-            r.solutions,
-            if r.converged { " (conv.)" } else { "" },
-            r.time_s,
-            r.evaluations_per_s,
-            r.local_best,
-            r.local_evals_to_random_best.map(|e| e.to_string()).unwrap_or_else(|| format!("not within {}", r.local_budget)),
-        );
-    }
-    s
-}
-
-fn run_table(args: &Args, out: Output) -> anyhow::Result<()> {
-    let mut specs = vec![args.graph.file.display().to_string()];
-    specs.extend(args.more_maps.iter().cloned());
-    let maps: Vec<TableMap> = specs.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
-    let params = GlobalSearchParams {
-        attempts: args.attempts,
-        seed: args.seed,
-        route_graph: route_params(args)?,
-        batch: args.batch,
-        ..Default::default()
-    };
-    let mut rows = Vec::new();
-    for m in &maps {
-        let g = m.load(&args.graph)?;
-        let row = table_row(m, &g, &params, out.json)?;
-        if !out.json {
-            eprintln!(
-                "{}: done ({} nodes, {:.2} s)",
-                row.map, row.nodes, row.time_s
-            );
-        }
-        rows.push(row);
-    }
-    let md = table_markdown(&rows);
-    if let Some(p) = &args.table_out {
-        let argv: Vec<String> = std::iter::once("osm-alc".to_string())
-            .chain(std::env::args().skip(1))
-            .collect();
-        let doc = format!(
-            "# Table 1 reproduction (global route search)\n\n\
-             Generated by:\n\n```\n{}\n```\n\n\
-             Columns as in the paper's Table 1 (Max, Min: best and worst D-optimality among the random \
-             search's circuits; #Attempts; #Solutions: distinct circuits; Time), plus the spanning-tree \
-             ratio τ max/min = (Max/Min)^(#Poses−1), the evaluation rate, and our local search given a \
-             tenth of the random search's evaluations. D-opt = exp(log det L_red / (#Poses − 1)).\n\n{}\n",
-            argv.join(" "),
-            md
-        );
-        std::fs::write(p, doc).with_context(|| format!("writing {}", p.display()))?;
-    }
-    out.emit(&rows, || md.clone())
+    let f = mission_engine::plan::run_plan(&req, &progress)?;
+    pb.finish_and_clear();
+    out.emit(&f, || f.human())
 }

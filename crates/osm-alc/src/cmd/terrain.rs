@@ -1,15 +1,7 @@
 //! `osm-alc terrain`: train, apply, evaluate and benchmark the terrain point classifier.
 
-use super::{BadInput, Output};
-use anyhow::Context;
-use serde::Serialize;
+use super::Output;
 use std::path::PathBuf;
-use terrain::experiment::{split_cloud, Split};
-use terrain::forest::{ClassWeight, ForestParams, RandomForest};
-use terrain::metrics::{evaluate, Evaluation};
-use terrain::submap::SubMapParams;
-use terrain::synthetic::{drive_dataset, DriveParams, LidarPattern, Scene};
-use terrain::{Label, VoxelSpec};
 
 /// Arguments of `osm-alc terrain`.
 #[derive(clap::Args, Debug)]
@@ -40,7 +32,7 @@ enum What {
     )]
     Synth(SynthArgs),
     /// Benchmarks against the scikit-learn reference (same code as `osm-alc bench terrain`).
-    Bench(super::bench_terrain::Args),
+    Bench(mission_engine::bench::terrain::Args),
 }
 
 /// Forest hyper-parameters on the command line.
@@ -61,44 +53,6 @@ pub struct ForestArgs {
     /// Seed of the bootstrap and feature draws.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-}
-
-impl ForestArgs {
-    /// The forest parameters.
-    pub fn params(&self) -> anyhow::Result<ForestParams> {
-        let class_weight = match self.class_weight.as_str() {
-            "uniform" | "none" => ClassWeight::Uniform,
-            "balanced" => ClassWeight::Balanced,
-            s => {
-                let v: Vec<f64> = s
-                    .split(',')
-                    .map(|x| x.trim().parse::<f64>())
-                    .collect::<Result<_, _>>()
-                    .map_err(|_| {
-                        BadInput(format!(
-                            "--class-weight `{s}`: expected uniform, balanced or three numbers"
-                        ))
-                    })?;
-                if v.len() != 3 {
-                    return Err(
-                        BadInput(format!("--class-weight `{s}`: expected three weights")).into(),
-                    );
-                }
-                ClassWeight::Manual([v[0], v[1], v[2]])
-            }
-        };
-        if self.trees == 0 {
-            return Err(BadInput("--trees must be ≥ 1".into()).into());
-        }
-        Ok(ForestParams {
-            n_trees: self.trees,
-            max_depth: (self.max_depth > 0).then_some(self.max_depth),
-            min_samples_leaf: self.min_samples_leaf.max(1),
-            class_weight,
-            seed: self.seed,
-            ..ForestParams::default()
-        })
-    }
 }
 
 /// Arguments of `osm-alc terrain train`.
@@ -172,259 +126,61 @@ pub struct SynthArgs {
     out: PathBuf,
 }
 
-/// Parses a scan pattern name.
-pub fn pattern(name: &str) -> anyhow::Result<LidarPattern> {
-    match name {
-        "livox" | "mid360" | "livox-mid360" => Ok(LidarPattern::livox_mid360()),
-        "spinning64" | "hdl64" | "velodyne64" => Ok(LidarPattern::spinning64()),
-        other => Err(BadInput(format!(
-            "unknown scan pattern `{other}` (livox or spinning64)"
-        ))
-        .into()),
-    }
-}
-
-fn voxel(s: &str) -> anyhow::Result<VoxelSpec> {
-    VoxelSpec::parse(s).map_err(|e| BadInput(format!("--voxel: {e}")).into())
-}
-
-#[derive(Serialize)]
-struct TrainFigures {
-    model: String,
-    voxel: String,
-    train_rows: usize,
-    test_rows: usize,
-    train_time_s: f64,
-    trees: usize,
-    max_depth_reached: usize,
-    nodes: usize,
-    feature_importances: [f64; 4],
-    test: Option<Evaluation>,
-}
-
-fn train(a: TrainArgs, out: Output) -> anyhow::Result<()> {
-    let voxel = voxel(&a.voxel)?;
-    let params = a.forest.params()?;
-    if a.data.is_empty() && a.synthetic.is_empty() {
-        return Err(BadInput(
-            "no training data: give labelled files and/or --synthetic SEEDS".into(),
-        )
-        .into());
-    }
-    let mut all = Split::default();
-    let mut names = Vec::new();
-    for p in &a.data {
-        let cloud = terrain::cloud::read_any(p)?;
-        if a.split == "median-x" {
-            let (s, _) = split_cloud(&cloud, &voxel, p)?;
-            all.extend(s);
-        } else {
-            let labels = cloud
-                .labels
-                .clone()
-                .ok_or_else(|| BadInput(format!("{}: has no per-point labels", p.display())))?;
-            let f = terrain::features(&cloud.points, &voxel)
-                .with_context(|| format!("features of {}", p.display()))?;
-            all.train_x.extend(f.rows);
-            all.train_y.extend(labels);
-        }
-        names.push(p.display().to_string());
-    }
-    if !a.synthetic.is_empty() {
-        let drive = DriveParams {
-            pattern: pattern(&a.pattern)?,
-            submap: SubMapParams {
-                voxel,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        for &seed in &a.synthetic {
-            let (x, y) = drive_dataset(&Scene::demo(seed), &drive, seed)?;
-            all.train_x.extend(x.into_iter().step_by(4));
-            all.train_y.extend(y.into_iter().step_by(4));
-            let (tx, ty) = drive_dataset(&Scene::demo(seed + 1000), &drive, seed + 1000)?;
-            all.test_x.extend(tx);
-            all.test_y.extend(ty);
-            names.push(format!("synthetic:{}:seed{seed}", a.pattern));
-        }
-    }
-    if all.train_x.is_empty() {
-        return Err(BadInput("the training split is empty".into()).into());
-    }
-    let bar = indicatif::ProgressBar::new(params.n_trees as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("training {bar:40} {pos}/{len} trees ({elapsed})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let t0 = std::time::Instant::now();
-    let mut forest =
-        RandomForest::fit_with_progress(&all.train_x, &all.train_y, &params, |_| bar.inc(1))?;
-    let train_time_s = t0.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    forest.meta.voxel = Some(voxel);
-    forest.meta.trained_on = names;
-    forest.save(&a.out)?;
-    let test =
-        (!all.test_x.is_empty()).then(|| evaluate(&all.test_y, &forest.predict(&all.test_x)));
-    let fig = TrainFigures {
-        model: a.out.display().to_string(),
-        voxel: voxel.to_string(),
-        train_rows: all.train_x.len(),
-        test_rows: all.test_x.len(),
-        train_time_s,
-        trees: forest.trees().len(),
-        max_depth_reached: forest.trees().iter().map(|t| t.depth()).max().unwrap_or(0),
-        nodes: forest.trees().iter().map(|t| t.node_count()).sum(),
-        feature_importances: forest.feature_importances(),
-        test,
-    };
-    out.emit(&fig, || {
-        let mut s = format!(
-            "trained {} trees (depth ≤ {}, {} nodes) on {} rows in {:.2} s, voxel {} → {}\nfeature importances (elev, planarity, z-std, intensity): {:.3?}",
-            fig.trees, fig.max_depth_reached, fig.nodes, fig.train_rows, fig.train_time_s, fig.voxel, fig.model, fig.feature_importances
-        );
-        if let Some(e) = &fig.test {
-            s.push_str(&format!("\ntest split ({} rows):\n{}", fig.test_rows, e.table()));
-        }
-        s
-    })
-}
-
-#[derive(Serialize)]
-struct PredictFigures {
-    scan: String,
-    points: usize,
-    voxel: String,
-    label_counts: [usize; 3],
-    feature_time_s: f64,
-    predict_time_s: f64,
-    predict_points_per_s: f64,
-    written: Option<String>,
-    truth: Option<Evaluation>,
-}
-
-fn predict(a: PredictArgs, out: Output) -> anyhow::Result<()> {
-    let forest = RandomForest::load(&a.model)?;
-    let voxel = forest.meta.voxel.unwrap_or_default();
-    let cloud = terrain::cloud::read_any(&a.scan)?;
-    let t0 = std::time::Instant::now();
-    let f = terrain::features(&cloud.points, &voxel)
-        .with_context(|| format!("features of {}", a.scan.display()))?;
-    let feature_time_s = t0.elapsed().as_secs_f64();
-    let t1 = std::time::Instant::now();
-    let labels = forest.predict(&f.rows);
-    let predict_time_s = t1.elapsed().as_secs_f64();
-    let mut counts = [0usize; 3];
-    for l in &labels {
-        counts[l.index()] += 1;
-    }
-    if let Some(p) = &a.out {
-        terrain::cloud::write_ply(p, &cloud.points, Some(&labels))?;
-    }
-    let fig = PredictFigures {
-        scan: a.scan.display().to_string(),
-        points: cloud.len(),
-        voxel: voxel.to_string(),
-        label_counts: counts,
-        feature_time_s,
-        predict_time_s,
-        predict_points_per_s: cloud.len() as f64 / predict_time_s.max(1e-9),
-        written: a.out.as_ref().map(|p| p.display().to_string()),
-        truth: cloud.labels.as_ref().map(|t| evaluate(t, &labels)),
-    };
-    out.emit(&fig, || {
-        let mut s = format!(
-            "{}: {} points, voxel {}: road {}, impassable {}, obstacle {} (features {:.1} ms, prediction {:.1} ms = {:.2} M points/s)",
-            fig.scan,
-            fig.points,
-            fig.voxel,
-            counts[0],
-            counts[1],
-            counts[2],
-            feature_time_s * 1e3,
-            predict_time_s * 1e3,
-            fig.predict_points_per_s / 1e6
-        );
-        if let Some(w) = &fig.written {
-            s.push_str(&format!("\nwrote {w}"));
-        }
-        if let Some(e) = &fig.truth {
-            s.push_str(&format!("\nagainst the file's labels:\n{}", e.table()));
-        }
-        s
-    })
-}
-
-fn eval(a: EvalArgs, out: Output) -> anyhow::Result<()> {
-    let forest = RandomForest::load(&a.model)?;
-    let voxel = forest.meta.voxel.unwrap_or_default();
-    if a.data.is_empty() {
-        return Err(BadInput("no labelled files to evaluate on".into()).into());
-    }
-    let mut truth: Vec<Label> = Vec::new();
-    let mut pred = Vec::new();
-    for p in &a.data {
-        let cloud = terrain::cloud::read_any(p)?;
-        let (x, y) = if a.split {
-            let (s, _) = split_cloud(&cloud, &voxel, p)?;
-            (s.test_x, s.test_y)
-        } else {
-            let y = cloud
-                .labels
-                .clone()
-                .ok_or_else(|| BadInput(format!("{}: has no per-point labels", p.display())))?;
-            (terrain::features(&cloud.points, &voxel)?.rows, y)
-        };
-        pred.extend(forest.predict(&x));
-        truth.extend(y);
-    }
-    let e = evaluate(&truth, &pred);
-    out.emit(&e, || e.table())
-}
-
-fn synth(a: SynthArgs, out: Output) -> anyhow::Result<()> {
-    let scene = Scene::demo(a.seed);
-    let pose = scene.pose_on_road(0, a.at_m, 0.0, a.height_m)?;
-    let s = terrain::synthetic::scan(
-        &scene,
-        &pattern(&a.pattern)?,
-        &pose,
-        0,
-        &Default::default(),
-        a.seed,
-    );
-    terrain::cloud::write_ply(&a.out, &s.points, Some(&s.labels))?;
-    let mut counts = [0usize; 3];
-    for l in &s.labels {
-        counts[l.index()] += 1;
-    }
-    #[derive(Serialize)]
-    struct F {
-        points: usize,
-        label_counts: [usize; 3],
-        written: String,
-    }
-    let f = F {
-        points: s.points.len(),
-        label_counts: counts,
-        written: a.out.display().to_string(),
-    };
-    out.emit(&f, || {
-        format!(
-            "{} points (road {}, impassable {}, obstacle {}) → {}",
-            f.points, counts[0], counts[1], counts[2], f.written
-        )
-    })
-}
-
 /// Run `osm-alc terrain`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
+    use mission_engine::terrain as t;
     match args.what {
-        What::Train(a) => train(a, out),
-        What::Predict(a) => predict(a, out),
-        What::Eval(a) => eval(a, out),
-        What::Synth(a) => synth(a, out),
-        What::Bench(a) => super::bench_terrain::run(a, out),
+        What::Train(a) => {
+            let req = t::TrainRequest {
+                data: a.data,
+                out: a.out,
+                voxel: a.voxel,
+                split_median_x: a.split == "median-x",
+                synthetic: a.synthetic,
+                pattern: a.pattern,
+                forest: t::forest_params(
+                    a.forest.trees,
+                    a.forest.max_depth,
+                    a.forest.min_samples_leaf,
+                    &a.forest.class_weight,
+                    a.forest.seed,
+                )?,
+            };
+            let bar = indicatif::ProgressBar::new(req.forest.n_trees as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "training {bar:40} {pos}/{len} trees ({elapsed})",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let f = t::train(&req, &|| bar.inc(1))?;
+            bar.finish_and_clear();
+            out.emit(&f, || f.human())
+        }
+        What::Predict(a) => {
+            let f = t::predict(&a.model, &a.scan, a.out.as_deref())?;
+            out.emit(&f, || f.human())
+        }
+        What::Eval(a) => {
+            let e = t::evaluate_files(&a.model, &a.data, a.split)?;
+            out.emit(&e, || e.table())
+        }
+        What::Synth(a) => {
+            let f = t::synth(a.seed, &a.pattern, a.at_m, a.height_m, &a.out)?;
+            out.emit(&f, || {
+                let c = f.label_counts;
+                format!(
+                    "{} points (road {}, impassable {}, obstacle {}) → {}",
+                    f.points, c[0], c[1], c[2], f.written
+                )
+            })
+        }
+        What::Bench(a) => super::bench::print(
+            mission_engine::bench::terrain::run(
+                a,
+                mission_engine::bench::Output { json: out.json },
+            )?,
+            out,
+        ),
     }
 }

@@ -1,0 +1,374 @@
+//! The application-level error and its class (which decides a front end's exit code).
+
+use std::path::PathBuf;
+
+/// What kind of failure an [`Error`] is. Front ends map it to their own signal: the
+/// command-line tool exits with [`ErrorClass::exit_code`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorClass {
+    /// The user's input (a file, an option value) is wrong; the message names it.
+    BadInput,
+    /// A numerical failure: a matrix that is not positive definite, a singular system, no
+    /// convergence.
+    Numerical,
+    /// Anything else (an output that cannot be written, an internal failure).
+    Other,
+}
+
+impl ErrorClass {
+    /// The process exit code of the command-line tool: 2 bad input, 3 numerical failure,
+    /// 1 anything else.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            ErrorClass::BadInput => 2,
+            ErrorClass::Numerical => 3,
+            ErrorClass::Other => 1,
+        }
+    }
+}
+
+/// Errors of the application layer.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// `source` happened while doing `what` (e.g. "loading the graph from x.osm").
+    #[error("{what}")]
+    Context {
+        /// What was being done.
+        what: String,
+        /// What went wrong.
+        #[source]
+        source: Box<Error>,
+    },
+    /// An option value is out of its range or malformed.
+    #[error("{option}: {reason}")]
+    BadOption {
+        /// The option (as the user wrote it, e.g. `--seeds`).
+        option: String,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// A map argument (`FILE`, `FILE@MIN_LON,MIN_LAT,MAX_LON,MAX_LAT`, `synthetic:...`) is
+    /// malformed.
+    #[error("`{spec}`: {reason}")]
+    BadMapSpec {
+        /// The argument as given.
+        spec: String,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// The map has nothing to work on.
+    #[error("{map}: the road graph has no {what}")]
+    EmptyGraph {
+        /// The map's label.
+        map: String,
+        /// `node` or `edge`.
+        what: &'static str,
+    },
+    /// A start node that does not exist.
+    #[error("start node {what}: {reason}")]
+    BadStart {
+        /// The requested start as given.
+        what: String,
+        /// Why it cannot be used.
+        reason: String,
+    },
+    /// A strategy name that no strategy has.
+    #[error("unknown strategy `{name}` (known: {known})")]
+    UnknownStrategy {
+        /// The name given.
+        name: String,
+        /// The known names, comma separated.
+        known: String,
+    },
+    /// An input file could not be read.
+    #[error("reading {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An input file is not valid JSON of the expected shape (line and column in the message).
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The parse error (it names line and column).
+        #[source]
+        source: serde_json::Error,
+    },
+    /// An output file or folder could not be written.
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A value could not be serialised (a non-finite number in JSON, for example).
+    #[error("serialising the results: {0}")]
+    Serialize(#[source] serde_json::Error),
+    /// A result could not be encoded for the resume store.
+    #[error("encoding a mission result: {0}")]
+    Encode(#[source] postcard::Error),
+    /// An external process (a benchmark child, a reference script) failed.
+    #[error("{what}: {detail}")]
+    Process {
+        /// The process.
+        what: String,
+        /// Exit status and the end of its error output.
+        detail: String,
+    },
+    /// From `roadgraph`.
+    #[error(transparent)]
+    Roadgraph(#[from] roadgraph::Error),
+    /// From `arcroute`.
+    #[error(transparent)]
+    Arcroute(#[from] arcroute::Error),
+    /// From `reliability`.
+    #[error(transparent)]
+    Reliability(#[from] reliability::Error),
+    /// From `planner`.
+    #[error(transparent)]
+    Planner(#[from] planner::Error),
+    /// From `sim`.
+    #[error(transparent)]
+    Sim(#[from] sim::Error),
+    /// From `report`.
+    #[error(transparent)]
+    Report(#[from] report::Error),
+    /// From `posegraph`.
+    #[error(transparent)]
+    Posegraph(#[from] posegraph::Error),
+    /// From `terrain`.
+    #[error(transparent)]
+    Terrain(#[from] terrain::Error),
+    /// From `guidance`.
+    #[error(transparent)]
+    Guidance(#[from] guidance::Error),
+}
+
+/// Result with the application [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// A [`Error::BadOption`].
+    pub fn option(option: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::BadOption {
+            option: option.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// The class of this error (for [`Error::Context`] the class of its cause).
+    pub fn class(&self) -> ErrorClass {
+        use ErrorClass::*;
+        match self {
+            Error::Context { source, .. } => source.class(),
+            Error::BadOption { .. }
+            | Error::BadMapSpec { .. }
+            | Error::EmptyGraph { .. }
+            | Error::BadStart { .. }
+            | Error::UnknownStrategy { .. }
+            | Error::Read { .. }
+            | Error::Json { .. } => BadInput,
+            Error::Write { .. }
+            | Error::Serialize(_)
+            | Error::Encode(_)
+            | Error::Process { .. } => Other,
+            Error::Roadgraph(e) => library_class(e),
+            Error::Arcroute(e) => library_class(e),
+            Error::Reliability(e) => library_class(e),
+            Error::Planner(e) => library_class(e),
+            Error::Sim(e) => library_class(e),
+            Error::Report(e) => library_class(e),
+            Error::Posegraph(e) => library_class(e),
+            Error::Terrain(e) => library_class(e),
+            Error::Guidance(e) => library_class(e),
+        }
+    }
+}
+
+/// The class of an error of this crate or of a workspace library, `None` for any other
+/// error type. Front ends that call a library directly use it on each error of a chain.
+pub fn class_of(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> {
+    use ErrorClass::*;
+    if let Some(e) = e.downcast_ref::<Error>() {
+        return Some(e.class());
+    }
+    if let Some(e) = e.downcast_ref::<reliability::Error>() {
+        return Some(match e {
+            reliability::Error::NotPositiveDefinite { .. } => Numerical,
+            _ => BadInput,
+        });
+    }
+    if let Some(e) = e.downcast_ref::<posegraph::Error>() {
+        return Some(match e {
+            posegraph::Error::NotPositiveDefinite(_)
+            | posegraph::Error::Singular(_)
+            | posegraph::Error::Linear(_) => Numerical,
+            _ => BadInput,
+        });
+    }
+    if let Some(planner::Error::Reliability(e)) = e.downcast_ref::<planner::Error>() {
+        return class_of(e);
+    }
+    if let Some(e) = e.downcast_ref::<arcroute::Error>() {
+        return Some(match e {
+            arcroute::Error::Internal(_) => Other,
+            _ => BadInput,
+        });
+    }
+    if let Some(e) = e.downcast_ref::<report::Error>() {
+        return Some(match e {
+            report::Error::Invalid(_) => BadInput,
+            _ => Other,
+        });
+    }
+    // The readers' and models' errors: every variant is about the input.
+    if e.is::<roadgraph::Error>()
+        || e.is::<planner::Error>()
+        || e.is::<sim::Error>()
+        || e.is::<terrain::Error>()
+        || e.is::<guidance::Error>()
+    {
+        return Some(BadInput);
+    }
+    None
+}
+
+/// The class of an error chain (outermost first): the first error in it whose class is
+/// known; a bare I/O error is an input error (a file that could not be read); anything else
+/// is [`ErrorClass::Other`].
+pub fn class_of_chain<'a>(
+    chain: impl IntoIterator<Item = &'a (dyn std::error::Error + 'static)>,
+) -> ErrorClass {
+    for c in chain {
+        if let Some(class) = class_of(c) {
+            return class;
+        }
+        if c.is::<std::io::Error>() {
+            return ErrorClass::BadInput;
+        }
+    }
+    ErrorClass::Other
+}
+
+fn library_class(e: &(dyn std::error::Error + 'static)) -> ErrorClass {
+    class_of(e).unwrap_or(ErrorClass::Other)
+}
+
+/// `.context(...)` for results whose error converts into [`Error`].
+pub trait Context<T> {
+    /// Wrap the error in [`Error::Context`] with a fixed description.
+    fn context(self, what: impl Into<String>) -> Result<T>;
+    /// Wrap the error in [`Error::Context`] with a description built only on failure.
+    fn with_context<S: Into<String>>(self, what: impl FnOnce() -> S) -> Result<T>;
+}
+
+impl<T, E: Into<Error>> Context<T> for std::result::Result<T, E> {
+    fn context(self, what: impl Into<String>) -> Result<T> {
+        self.map_err(|e| Error::Context {
+            what: what.into(),
+            source: Box::new(e.into()),
+        })
+    }
+    fn with_context<S: Into<String>>(self, what: impl FnOnce() -> S) -> Result<T> {
+        self.map_err(|e| Error::Context {
+            what: what().into(),
+            source: Box::new(e.into()),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exit_codes_by_class() {
+        assert_eq!(ErrorClass::BadInput.exit_code(), 2);
+        assert_eq!(ErrorClass::Numerical.exit_code(), 3);
+        assert_eq!(ErrorClass::Other.exit_code(), 1);
+    }
+
+    #[test]
+    fn input_errors_are_bad_input() {
+        let e = Error::option("--seeds", "must be at least 1");
+        assert_eq!(e.class(), ErrorClass::BadInput);
+        let e: Error = roadgraph::Error::Invalid("x".into()).into();
+        assert_eq!(e.class(), ErrorClass::BadInput);
+        let e = Error::Read {
+            path: "x.osm".into(),
+            source: std::io::Error::from(std::io::ErrorKind::NotFound),
+        };
+        assert_eq!(e.class().exit_code(), 2);
+    }
+
+    #[test]
+    fn numerical_failures_are_numerical_also_under_context() {
+        let e: Error = reliability::Error::NotPositiveDefinite { pivot: 3, dim: 9 }.into();
+        assert_eq!(e.class(), ErrorClass::Numerical);
+        let wrapped: Result<()> = Err(e).context("planning on x.osm");
+        let wrapped = wrapped.unwrap_err();
+        assert_eq!(wrapped.class(), ErrorClass::Numerical);
+        assert_eq!(wrapped.class().exit_code(), 3);
+        assert_eq!(wrapped.to_string(), "planning on x.osm");
+    }
+
+    #[test]
+    fn library_errors_by_type() {
+        let e = posegraph::Error::NotPositiveDefinite("information at line 5".into());
+        assert_eq!(class_of(&e), Some(ErrorClass::Numerical));
+        let e = posegraph::Error::UnknownVertex("7".into());
+        assert_eq!(class_of(&e), Some(ErrorClass::BadInput));
+        let e = std::io::Error::other("x");
+        assert_eq!(class_of(&e), None);
+    }
+
+    #[test]
+    fn a_failed_factorisation_inside_the_planner_is_numerical() {
+        let e: Error =
+            planner::Error::from(reliability::Error::NotPositiveDefinite { pivot: 4, dim: 90 })
+                .into();
+        assert_eq!(e.class(), ErrorClass::Numerical);
+    }
+
+    #[test]
+    fn chains_take_the_first_known_class() {
+        let io = std::io::Error::from(std::io::ErrorKind::NotFound);
+        assert_eq!(
+            class_of_chain([&io as &(dyn std::error::Error + 'static)]),
+            ErrorClass::BadInput
+        );
+        let pd = reliability::Error::NotPositiveDefinite { pivot: 1, dim: 2 };
+        let e = Error::Context {
+            what: "planning".into(),
+            source: Box::new(pd.into()),
+        };
+        assert_eq!(
+            class_of_chain([&e as &(dyn std::error::Error + 'static)]),
+            ErrorClass::Numerical
+        );
+        let fmt = std::fmt::Error;
+        assert_eq!(
+            class_of_chain([&fmt as &(dyn std::error::Error + 'static)]),
+            ErrorClass::Other
+        );
+    }
+
+    #[test]
+    fn write_failures_are_other() {
+        let e = Error::Write {
+            path: "out/results.json".into(),
+            source: std::io::Error::from(std::io::ErrorKind::StorageFull),
+        };
+        assert_eq!(e.class(), ErrorClass::Other);
+        assert_eq!(e.class().exit_code(), 1);
+        let e: Error = arcroute::Error::Internal("bug".into()).into();
+        assert_eq!(e.class().exit_code(), 1);
+    }
+}

@@ -1,0 +1,377 @@
+//! Mission runs: one mapping mission on a map (`simulate`) and the demo (every strategy on
+//! the built-in city), with their trajectory files, metrics and reports.
+
+use crate::error::{Context, Error, Result};
+use crate::input::MapInput;
+use crate::output::{create_dir, to_json, write_file};
+use crate::plan::{GlobalPlan, PlanKind};
+use crate::start::StartNode;
+use rayon::prelude::*;
+use roadgraph::RoadGraph;
+use serde::{Deserialize, Serialize};
+use sim::mission::{MissionConfig, MissionResult, Progress};
+use sim::world::{World, WorldParams};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The mission and world parameters of a run (the `--config` file).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SimConfig {
+    /// Mission parameters.
+    pub mission: MissionConfig,
+    /// World parameters.
+    pub world: WorldParams,
+}
+
+impl SimConfig {
+    /// Read a config file (JSON; missing fields take their defaults), naming it in errors.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|source| Error::Json {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Check every parameter, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        self.mission
+            .validate()
+            .map_err(|e| Error::option("mission parameters", e.to_string()))?;
+        self.world
+            .validate()
+            .map_err(|e| Error::option("world parameters", e.to_string()))
+    }
+}
+
+/// Write the TUM trajectories (`groundtruth.tum`, `online.tum`, `final.tum`) and
+/// `metrics.json` of a mission into `dir`.
+pub fn write_mission_files(dir: &Path, r: &MissionResult) -> Result<()> {
+    create_dir(dir)?;
+    sim::metrics::write_tum(dir.join("groundtruth.tum"), &r.true_trajectory())?;
+    sim::metrics::write_tum(dir.join("online.tum"), &r.online_trajectory())?;
+    sim::metrics::write_tum(dir.join("final.tum"), &r.final_trajectory())?;
+    #[derive(Serialize)]
+    struct Out<'a> {
+        strategy: &'a str,
+        seed: u64,
+        metrics: &'a sim::mission::MissionMetrics,
+        timings: &'a sim::mission::MissionTimings,
+        loop_closures: &'a [sim::mission::LoopClosureRecord],
+        replans: &'a [sim::mission::ReplanEvent],
+        failed_replans: &'a [sim::mission::FailedReplan],
+        config: &'a MissionConfig,
+    }
+    let json = to_json(&Out {
+        strategy: &r.strategy,
+        seed: r.seed,
+        metrics: &r.metrics,
+        timings: &r.timings,
+        loop_closures: &r.loop_closures,
+        replans: &r.replans,
+        failed_replans: &r.failed_replans,
+        config: &r.config,
+    })?;
+    write_file(&dir.join("metrics.json"), json.as_bytes())
+}
+
+/// Run one mission of the strategy `name` (default parameters), calling `observer` after
+/// every keyframe.
+pub fn run_named(
+    g: &RoadGraph,
+    world: &World,
+    plan: &arcroute::Route,
+    name: &str,
+    cfg: &MissionConfig,
+    seed: u64,
+    observer: &mut dyn FnMut(&Progress),
+) -> Result<MissionResult> {
+    let mut strategy = crate::strategies::build(name)?;
+    sim::mission::run_mission_observed(g, world, plan, strategy.as_mut(), cfg, seed, observer)
+        .with_context(|| format!("running the `{name}` mission (seed {seed})"))
+}
+
+/// What `osm-alc simulate` asks for.
+#[derive(Debug, Clone)]
+pub struct SimulateRequest {
+    /// The map.
+    pub map: MapInput,
+    /// Re-planning strategy.
+    pub strategy: String,
+    /// Seed of the world and of the mission's noise.
+    pub seed: u64,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Start node.
+    pub start: StartNode,
+    /// Global plan kind.
+    pub plan: PlanKind,
+    /// Mission and world parameters.
+    pub config: SimConfig,
+    /// Write the HTML report.
+    pub report: bool,
+}
+
+/// What a simulated mission produced.
+pub struct SimulateOutcome {
+    /// The road graph.
+    pub graph: RoadGraph,
+    /// The global plan.
+    pub plan: GlobalPlan,
+    /// The mission.
+    pub result: MissionResult,
+    /// The report, if written.
+    pub report: Option<PathBuf>,
+}
+
+impl SimulateOutcome {
+    /// The human summary (`out`: the output folder).
+    pub fn human(&self, out: &Path) -> String {
+        let (r, m, t) = (&self.result, &self.result.metrics, &self.result.timings);
+        let mut s = format!(
+            "{}\n\nplan: {}\nonline APE rmse {:.3} m (max {:.3} m), final APE rmse {:.3} m, RPE rmse {:.4} m\n\
+             uncertainty D-opt avg {:.3e}, max {:.3e}; {} loop closures, {} replans ({} failed); {:.0} m driven in {} keyframes\n\
+             wall {:.2} s (motion {:.2}, SLAM {:.2}, covariance {:.2}, strategy {:.2})\n\
+             wrote {}/groundtruth.tum, online.tum, final.tum, metrics.json",
+            report::table::summary_text(&[r]),
+            self.plan.how,
+            m.online_ape.rmse,
+            m.online_ape.max,
+            m.final_ape.rmse,
+            m.rpe.rmse,
+            m.avg_uncertainty_dopt,
+            m.max_uncertainty_dopt,
+            m.loop_closures,
+            m.replans,
+            m.failed_replans,
+            m.driven_m,
+            m.keyframes,
+            t.total_s,
+            t.motion_s,
+            t.slam_s,
+            t.covariance_s,
+            t.strategy_s,
+            out.display()
+        );
+        if let Some(p) = &self.report {
+            s.push_str(&format!("\nreport: {}", p.display()));
+        }
+        s
+    }
+}
+
+/// Run `simulate`: check, load, plan from the start node, run the mission, write files.
+pub fn simulate(
+    req: &SimulateRequest,
+    observer: &mut dyn FnMut(&Progress),
+) -> Result<SimulateOutcome> {
+    req.config.validate()?;
+    crate::strategies::build(&req.strategy)?;
+    create_dir(&req.out)?;
+    let g = req.map.load_roads()?.graph;
+    crate::plan::check_keyframe_spacing(
+        req.config.mission.keyframe_spacing_m,
+        req.config.mission.max_travel_factor * 2.0 * g.total_length_m() + 500.0,
+        "--keyframe-spacing",
+    )?;
+    let start = req.start.resolve(&g)?;
+    let plan = crate::plan::global_plan(&g, start, req.plan, req.seed)?;
+    let world = World::new(&g, &req.config.world, req.seed)?;
+    let r = run_named(
+        &g,
+        &world,
+        &plan.route,
+        &req.strategy,
+        &req.config.mission,
+        req.seed,
+        observer,
+    )?;
+    write_mission_files(&req.out, &r)?;
+    let file = req.map.spec.file.display();
+    let report = if req.report {
+        let input = report::ReportInput {
+            title: format!("osm-alc mission: {} on {file}", req.strategy),
+            graph: Some(&g),
+            world: Some(&world),
+            results: vec![&r],
+            facts: vec![
+                (
+                    "map".into(),
+                    format!(
+                        "{file} ({} nodes, {} edges, {:.0} m of road)",
+                        g.nodes.len(),
+                        g.edges.len(),
+                        g.total_length_m()
+                    ),
+                ),
+                ("global plan".into(), plan.how.clone()),
+                ("seed".into(), req.seed.to_string()),
+            ],
+        };
+        Some(report::write_report(&req.out, &input)?)
+    } else {
+        None
+    };
+    Ok(SimulateOutcome {
+        graph: g,
+        plan,
+        result: r,
+        report,
+    })
+}
+
+/// What `osm-alc demo` asks for.
+#[derive(Debug, Clone)]
+pub struct DemoRequest {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Seed of the world and of every mission.
+    pub seed: u64,
+    /// Strategies (`None`: every known one).
+    pub strategies: Option<Vec<String>>,
+    /// The plain Chinese Postman circuit instead of the D-optimal circuit search.
+    pub cpp: bool,
+    /// Start node (default: [`crate::start::default_start`]).
+    pub start: StartNode,
+    /// Mission and world parameters.
+    pub config: SimConfig,
+    /// The command line, for the report.
+    pub command: String,
+}
+
+impl DemoRequest {
+    /// The strategies in run order (an explicitly empty list is refused).
+    pub fn names(&self) -> Result<Vec<String>> {
+        match &self.strategies {
+            None => Ok(planner::STRATEGY_NAMES
+                .iter()
+                .map(|s| s.to_string())
+                .collect()),
+            Some(v) if v.iter().all(|s| s.trim().is_empty()) => {
+                Err(Error::option("--strategies", "give at least one strategy"))
+            }
+            Some(v) => Ok(v.clone()),
+        }
+    }
+}
+
+/// What the demo produced.
+#[derive(Serialize)]
+pub struct DemoSummary {
+    /// Output folder.
+    pub out: String,
+    /// The report.
+    pub report: String,
+    /// The map.
+    pub map: String,
+    /// How the plan was made.
+    pub plan: String,
+    /// Plan length, metres.
+    pub plan_length_m: f64,
+    /// Wall time, seconds.
+    pub wall_s: f64,
+    /// One row per mission.
+    pub missions: Vec<report::table::SummaryRow>,
+    /// The missions' summary as text.
+    #[serde(skip)]
+    pub text: String,
+}
+
+/// Run the demo: plan the built-in city from the default start, one mission per strategy in
+/// parallel (`observer(i, progress)` for mission `i`), one folder of files per strategy, the
+/// report.
+pub fn demo(
+    req: &DemoRequest,
+    observer: &(dyn Fn(usize, &Progress) + Sync),
+) -> Result<DemoSummary> {
+    let t0 = Instant::now();
+    req.config.validate()?;
+    let names = req.names()?;
+    crate::strategies::Tuning::default().check(&names)?;
+    create_dir(&req.out)?;
+    let city = roadgraph::synthetic::CityParams::demo();
+    let g = roadgraph::synthetic::city(&city).context("building the demo city")?;
+    let start = req.start.resolve(&g)?;
+    let t_plan = Instant::now();
+    let kind = if req.cpp {
+        PlanKind::Cpp
+    } else {
+        PlanKind::Search
+    };
+    let plan = crate::plan::global_plan(&g, start, kind, req.seed)?;
+    let plan_s = t_plan.elapsed().as_secs_f64();
+    let world = World::new(&g, &req.config.world, req.seed)?;
+    let t_missions = Instant::now();
+    let results = names
+        .par_iter()
+        .enumerate()
+        .map(|(i, n)| {
+            run_named(
+                &g,
+                &world,
+                &plan.route,
+                n,
+                &req.config.mission,
+                req.seed,
+                &mut |p| observer(i, p),
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let missions_s = t_missions.elapsed().as_secs_f64();
+    for r in &results {
+        write_mission_files(&req.out.join(report::plots::sanitize(&r.strategy)), r)?;
+    }
+    let refs: Vec<&MissionResult> = results.iter().collect();
+    let facts = vec![
+        (
+            "map".to_string(),
+            format!(
+                "built-in synthetic city (seed {}, {} intersections target): {} nodes, {} edges, {:.0} m of road, {} hard-terrain edges",
+                city.seed,
+                city.intersections,
+                g.nodes.len(),
+                g.edges.len(),
+                g.total_length_m(),
+                (0..g.edges.len()).filter(|&e| world.edge_is_hard(e)).count()
+            ),
+        ),
+        ("start node".to_string(), match req.start {
+            StartNode::Central => format!("{start} (nearest the centroid of the nodes)"),
+            _ => start.to_string(),
+        }),
+        ("global plan".to_string(), format!("{} (planned in {:.2} s)", plan.how, plan_s)),
+        ("strategies".to_string(), names.join(", ")),
+        ("seed".to_string(), req.seed.to_string()),
+        ("missions wall time".to_string(), format!("{missions_s:.2} s (in parallel)")),
+        ("command".to_string(), req.command.clone()),
+    ];
+    let html = report::write_report(
+        &req.out,
+        &report::ReportInput {
+            title: "osm-alc demo: active loop closure on the synthetic city".into(),
+            graph: Some(&g),
+            world: Some(&world),
+            results: refs.clone(),
+            facts,
+        },
+    )?;
+    Ok(DemoSummary {
+        out: req.out.display().to_string(),
+        report: html.display().to_string(),
+        map: format!(
+            "synthetic city: {} nodes, {} edges, {:.0} m",
+            g.nodes.len(),
+            g.edges.len(),
+            g.total_length_m()
+        ),
+        plan: plan.how.clone(),
+        plan_length_m: plan.route.length_m,
+        wall_s: t0.elapsed().as_secs_f64(),
+        missions: report::table::summary_rows(&refs),
+        text: report::table::summary_text(&refs),
+    })
+}

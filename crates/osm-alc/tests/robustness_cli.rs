@@ -1,0 +1,125 @@
+//! Bad option values are refused with exit 2 before any work (issue 17's list), and a closed
+//! or full standard output ends the command with a message and exit 1, never a panic.
+
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_osm-alc"))
+}
+
+/// Run and expect exit 2 with `needle` in the message.
+fn refused(args: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args(args)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: `{needle}` not in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn tiny_keyframe_spacing_is_refused_before_allocating() {
+    refused(
+        &["plan", "synthetic:3:25", "--keyframe-spacing", "1e-6"],
+        "--keyframe-spacing",
+    );
+    refused(
+        &["simulate", "synthetic:3:25", "--keyframe-spacing", "1e-6"],
+        "--keyframe-spacing",
+    );
+}
+
+#[test]
+fn huge_seed_counts_are_refused() {
+    refused(
+        &[
+            "experiment",
+            "synthetic:3:25",
+            "--seeds",
+            "18446744073709551615",
+        ],
+        "--seeds",
+    );
+    refused(&["experiment", "synthetic:3:25", "--seeds", "0"], "--seeds");
+}
+
+#[test]
+fn an_empty_strategy_list_is_refused() {
+    refused(
+        &["experiment", "synthetic:3:25", "--strategies", ""],
+        "--strategies",
+    );
+    refused(
+        &["experiment", "synthetic:3:25", "--strategies", "none"],
+        "--strategies",
+    );
+    refused(&["demo", "--strategies", ""], "--strategies");
+}
+
+#[test]
+fn infinite_and_nan_option_values_are_refused() {
+    refused(
+        &["experiment", "synthetic:3:25", "--resistance-beta", "inf"],
+        "beta",
+    );
+    refused(
+        &["experiment", "synthetic:3:25", "--paper-threshold-m", "NaN"],
+        "threshold",
+    );
+    refused(
+        &["experiment", "synthetic:3:25", "--odometry-noise", "NaN"],
+        "--odometry-noise",
+    );
+    refused(
+        &["simulate", "synthetic:3:25", "--offset-max", "inf"],
+        "offset",
+    );
+    refused(
+        &["simulate", "synthetic:3:25", "--densify", "NaN"],
+        "--densify",
+    );
+    refused(
+        &["plan", "synthetic:3:25", "--sigma-xy", "NaN"],
+        "pose-graph",
+    );
+}
+
+/// The exit code 1 and message of a command whose standard output fails.
+fn assert_write_error(o: std::process::Output) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("standard output"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_closed_stdout_is_an_error_not_a_panic() {
+    let mut child = bin()
+        .args(["graph", "synthetic:3:25"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the command writes (like `osm-alc graph x | true`).
+    drop(child.stdout.take());
+    assert_write_error(child.wait_with_output().unwrap());
+}
+
+#[test]
+fn a_full_disk_is_an_error_not_a_panic() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("SKIPPED: no /dev/full on this system");
+        return;
+    };
+    let o = bin()
+        .args(["graph", "synthetic:3:25"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_write_error(o);
+}
