@@ -97,6 +97,9 @@ impl GraphFigures {
 /// `*_edges.csv`, or `.osm` for synthetic input: the generated XML), and describe it.
 pub fn build(map: &MapInput, out: Option<&Path>) -> Result<GraphFigures> {
     let t0 = std::time::Instant::now();
+    if let Some(o) = out {
+        crate::output::refuse_same_file(&map.spec.file, o)?;
+    }
     let is_osm = out.is_some_and(|p| p.extension().is_some_and(|e| e == "osm"));
     let city = map.synthetic()?;
     if let (true, Some(p), None) = (is_osm, out, &city) {

@@ -35,6 +35,37 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     result.map_err(err)
 }
 
+/// Refuse writing `output` when it is the same file as `input` (same device and inode, so
+/// links and `./x` against `x` are caught), before any work: nothing a user gave as input is
+/// ever overwritten. A missing output or input is not the same file.
+pub fn refuse_same_file(input: &Path, output: &Path) -> Result<()> {
+    let same = match (std::fs::metadata(input), std::fs::metadata(output)) {
+        (Ok(a), Ok(b)) => same_file(&a, &b),
+        _ => false,
+    };
+    if same {
+        return Err(Error::option(
+            format!("--out {}", output.display()),
+            format!(
+                "is the input file {}; refusing to overwrite it",
+                input.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+#[cfg(not(unix))]
+fn same_file(_a: &std::fs::Metadata, _b: &std::fs::Metadata) -> bool {
+    false
+}
+
 /// Create a folder (and its parents).
 pub fn create_dir(path: &Path) -> Result<()> {
     std::fs::create_dir_all(path).map_err(|source| Error::Write {
@@ -97,6 +128,18 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         let e = write_file(&dir.path().join("no/such/dir/x"), b"").unwrap_err();
         assert_eq!(e.class(), crate::ErrorClass::Other);
+    }
+
+    #[test]
+    fn an_output_that_is_the_input_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("g.geojson");
+        write_file(&p, b"{}").unwrap();
+        let alias = dir.path().join(".").join("g.geojson");
+        let e = refuse_same_file(&p, &alias).unwrap_err();
+        assert_eq!(e.class(), crate::ErrorClass::BadInput);
+        assert!(refuse_same_file(&p, &dir.path().join("other.geojson")).is_ok());
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "{}");
     }
 
     #[test]

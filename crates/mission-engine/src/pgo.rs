@@ -61,6 +61,9 @@ pub struct MarginalJson {
 
 /// Read, optimise, take the marginal, write.
 pub fn run(args: &PgoRequest) -> Result<PgoReport> {
+    if let Some(o) = &args.out {
+        crate::output::refuse_same_file(&args.file, o)?;
+    }
     let params = match args.solver.to_ascii_lowercase().as_str() {
         "lm" => OptimizerParams::lm(),
         "gn" => OptimizerParams::gn(),

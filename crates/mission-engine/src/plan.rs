@@ -233,6 +233,7 @@ pub fn run_plan(
 ) -> Result<PlanFigures> {
     if let Some(o) = &req.out {
         crate::output::check_route_path(o)?;
+        crate::output::refuse_same_file(&req.map.spec.file, o)?;
     }
     let g = req.map.load()?.graph;
     if g.nodes.is_empty() {

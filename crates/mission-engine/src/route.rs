@@ -103,6 +103,7 @@ impl RouteFigures {
 pub fn run(req: &RouteRequest) -> Result<RouteFigures> {
     if let Some(o) = &req.out {
         crate::output::check_route_path(o)?;
+        crate::output::refuse_same_file(&req.map.spec.file, o)?;
     }
     let t0 = Instant::now();
     let g = req.map.load()?.graph;

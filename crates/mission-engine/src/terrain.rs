@@ -114,6 +114,9 @@ pub struct TrainFigures {
 
 /// Train and save a model, calling `on_tree` after each tree.
 pub fn train(a: &TrainRequest, on_tree: &(dyn Fn() + Sync)) -> Result<TrainFigures> {
+    for p in &a.data {
+        crate::output::refuse_same_file(p, &a.out)?;
+    }
     let voxel = voxel(&a.voxel)?;
     let params = a.forest;
     if a.data.is_empty() && a.synthetic.is_empty() {
@@ -223,6 +226,10 @@ pub struct PredictFigures {
 
 /// Label every point of `scan` with `model`, optionally writing a labelled PLY to `out`.
 pub fn predict(model: &Path, scan: &Path, out: Option<&Path>) -> Result<PredictFigures> {
+    if let Some(o) = out {
+        crate::output::refuse_same_file(scan, o)?;
+        crate::output::refuse_same_file(model, o)?;
+    }
     let forest = RandomForest::load(model)?;
     let voxel = forest.meta.voxel.unwrap_or_default();
     let cloud = terrain::cloud::read_any(scan)?;

@@ -123,3 +123,31 @@ fn a_full_disk_is_an_error_not_a_panic() {
         .unwrap();
     assert_write_error(o);
 }
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("g_edges.csv");
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/sim");
+    std::fs::copy(fixtures.join("tiny_edges.csv"), &g).unwrap();
+    std::fs::copy(
+        fixtures.join("tiny_nodes.csv"),
+        dir.path().join("g_nodes.csv"),
+    )
+    .unwrap();
+    let before = std::fs::read(&g).unwrap();
+    let alias = dir.path().join(".").join("g_edges.csv");
+    for cmd in [["route"], ["graph"]] {
+        let o = bin()
+            .args(cmd)
+            .arg(&g)
+            .arg("--out")
+            .arg(&alias)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {err}");
+        assert!(err.contains("refusing to overwrite"), "{err}");
+    }
+    assert_eq!(std::fs::read(&g).unwrap(), before);
+}

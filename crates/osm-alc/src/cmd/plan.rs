@@ -119,6 +119,12 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             .map(|s| args.map.input_for(s, comps).map(|m| m.spec))
             .collect::<Result<_, _>>()?;
         let options = args.map.options(comps);
+        for m in maps
+            .iter()
+            .filter_map(|m| args.table_out.as_ref().map(|o| (m, o)))
+        {
+            mission_engine::output::refuse_same_file(&m.0.file, m.1)?;
+        }
         let mut on_row = |r: &mission_engine::table1::TableRow| {
             if !out.json {
                 eprintln!("{}: done ({} nodes, {:.2} s)", r.map, r.nodes, r.time_s);
