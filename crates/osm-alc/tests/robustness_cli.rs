@@ -13,7 +13,7 @@ fn refused(args: &[&str], needle: &str) {
     let o = bin()
         .args(args)
         .arg("--out")
-        .arg(dir.path().join("o"))
+        .arg(dir.path().join("o.geojson"))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -99,8 +99,9 @@ fn assert_write_error(o: std::process::Output) {
 
 #[test]
 fn a_closed_stdout_is_an_error_not_a_panic() {
+    // A city large enough that building it outlasts closing the pipe.
     let mut child = bin()
-        .args(["graph", "synthetic:3:25"])
+        .args(["graph", "synthetic:5:3000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
