@@ -162,12 +162,14 @@ fn a_completed_route_while_cooling_keeps_the_plan() {
         end_node: 0,
         ..done.state()
     };
-    // Far past the cooling distance, but nothing is left to do.
+    // Far past the cooling distance, but nothing is left to do. (This state's traversed
+    // route does not end at `next_node`: an inconsistent state is a failed re-plan, an error,
+    // never a silent "keep the plan".)
     let st = planner::MissionState {
         travelled_m: st.travelled_m + 1e6,
         ..st
     };
-    assert_eq!(p.decide(&st).unwrap(), Decision::Continue);
+    assert!(p.decide(&st).is_err());
 }
 
 #[test]
@@ -188,10 +190,11 @@ fn bad_parameters_are_reported() {
     ] {
         let e = params.validate().expect_err("invalid");
         assert!(e.to_string().contains("paper"), "{e}");
-        // A strategy built with them keeps the plan instead of panicking.
+        // A strategy built with them reports a failed re-plan instead of panicking (the
+        // mission keeps the plan and counts the failure).
         let f = at_11(6.0);
         let mut p = PaperAlc::new(params);
-        assert_eq!(p.decide(&f.state()).unwrap(), Decision::Continue);
+        assert!(p.decide(&f.state()).is_err());
     }
     assert!(PaperParams::default().validate().is_ok());
 }
