@@ -194,7 +194,7 @@ fn rendering_far_away_poses_finishes_and_draws_the_visible_part() {
         ([-3e8, 2e8], [1e9, -1e9]),
     ] {
         let mut g = Guidance::new(GuidanceParams::default());
-        let pose = RobotPose::new(robot[0], robot[1], 0.3);
+        let pose = Pose2::new(robot[0], robot[1], 0.3);
         let (choice, stages) = g.step_with_stages(&grid, pose, osm, 0.0);
         let Some(stages) = stages else {
             continue;
@@ -206,7 +206,7 @@ fn rendering_far_away_poses_finishes_and_draws_the_visible_part() {
     // A robot in the picture and a waypoint 1e9 m east: the chosen-waypoint line is drawn
     // up to the picture's edge.
     let mut g = Guidance::new(GuidanceParams::default());
-    let pose = RobotPose::new(0.0, 0.0, 0.0);
+    let pose = Pose2::new(0.0, 0.0, 0.0);
     let (mut choice, stages) = g.step_with_stages(&grid, pose, [30.0, 0.0], 0.0);
     choice.waypoint = [1e9, 0.0];
     let pics = guidance::render::render(&grid, &stages.unwrap(), &choice, pose, [1e9, 0.0]);

@@ -2,30 +2,9 @@
 
 use std::path::PathBuf;
 
-/// What kind of failure an [`Error`] is. Front ends map it to their own signal: the
-/// command-line tool exits with [`ErrorClass::exit_code`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ErrorClass {
-    /// The user's input (a file, an option value) is wrong; the message names it.
-    BadInput,
-    /// A numerical failure: a matrix that is not positive definite, a singular system, no
-    /// convergence.
-    Numerical,
-    /// Anything else (an output that cannot be written, an internal failure).
-    Other,
-}
-
-impl ErrorClass {
-    /// The process exit code of the command-line tool: 2 bad input, 3 numerical failure,
-    /// 1 anything else.
-    pub fn exit_code(self) -> u8 {
-        match self {
-            ErrorClass::BadInput => 2,
-            ErrorClass::Numerical => 3,
-            ErrorClass::Other => 1,
-        }
-    }
-}
+/// What kind of failure an [`Error`] is (the one classification of `alc-types`). Front ends
+/// map it to their own signal: the command-line tool exits with [`ErrorClass::exit_code`].
+pub use alc_types::ErrorClass;
 
 /// Errors of the application layer.
 #[derive(Debug, thiserror::Error)]
@@ -149,6 +128,9 @@ pub enum Error {
     /// From `guidance`.
     #[error(transparent)]
     Guidance(#[from] guidance::Error),
+    /// From `trajeval`.
+    #[error(transparent)]
+    Trajeval(#[from] trajeval::Error),
 }
 
 /// Result with the application [`Error`].
@@ -188,6 +170,7 @@ impl Error {
             Error::Posegraph(e) => library_class(e),
             Error::Terrain(e) => library_class(e),
             Error::Guidance(e) => library_class(e),
+            Error::Trajeval(e) => alc_types::Classify::class(e),
         }
     }
 }
@@ -206,12 +189,13 @@ pub fn class_of(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> {
         });
     }
     if let Some(e) = e.downcast_ref::<posegraph::Error>() {
-        return Some(match e {
-            posegraph::Error::NotPositiveDefinite(_)
-            | posegraph::Error::Singular(_)
-            | posegraph::Error::Linear(_) => Numerical,
-            _ => BadInput,
-        });
+        return Some(
+            if e.is_numerical() || matches!(e, posegraph::Error::Factorization(_)) {
+                Numerical
+            } else {
+                BadInput
+            },
+        );
     }
     if let Some(planner::Error::Reliability(e)) = e.downcast_ref::<planner::Error>() {
         return class_of(e);
@@ -299,7 +283,7 @@ mod tests {
     fn input_errors_are_bad_input() {
         let e = Error::option("--seeds", "must be at least 1");
         assert_eq!(e.class(), ErrorClass::BadInput);
-        let e: Error = roadgraph::Error::Invalid("x".into()).into();
+        let e: Error = roadgraph::Error::UnknownProfile { name: "x".into() }.into();
         assert_eq!(e.class(), ErrorClass::BadInput);
         let e = Error::Read {
             path: "x.osm".into(),

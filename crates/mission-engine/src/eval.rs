@@ -2,8 +2,8 @@
 //! (`evo_ape` / `evo_rpe` with `--t_max_diff 0.01`, translation part; `osm-alc eval`).
 
 use crate::error::{Context, Error, Result};
-use sim::metrics::{self, Align, EvalOptions, Format};
 use std::path::PathBuf;
+use trajeval::{self as metrics, Align, EvalOptions, Format};
 
 /// What `osm-alc eval` asks for.
 #[derive(Debug, Clone)]
@@ -70,7 +70,7 @@ pub fn run(args: &EvalRequest) -> Result<EvalReport> {
         align: args.align,
         t_max_diff_s: args.t_max_diff,
         t_offset_s: args.t_offset,
-        rpe_delta: args.delta,
+        rpe_delta: args.rpe.then_some(args.delta),
     };
     let evaluation = metrics::evaluate(&gt, &est, &opts).with_context(|| {
         format!(
@@ -112,12 +112,9 @@ impl EvalReport {
             },
             table("APE", &e.ape)
         );
-        if args.rpe {
+        if let Some(rpe) = &e.rpe {
             s.push('\n');
-            s.push_str(&table(
-                &format!("RPE, delta {} frame(s)", args.delta),
-                &e.rpe,
-            ));
+            s.push_str(&table(&format!("RPE, delta {} frame(s)", args.delta), rpe));
         }
         s
     }

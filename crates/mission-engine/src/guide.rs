@@ -4,7 +4,7 @@
 use crate::error::{Context, Error, Result};
 use guidance::{
     BitImage, ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass, Rect,
-    RobotPose, ScoreMethod, ThinningTable,
+    ScoreMethod, ThinningTable,
 };
 use std::path::PathBuf;
 
@@ -142,7 +142,7 @@ pub fn run(args: &GuideRequest) -> Result<GuideReport> {
     let center = [o[0] + half, o[1] + half];
     let rxy = args.robot.unwrap_or(center);
     let yaw = args.yaw_deg.to_radians();
-    let robot = RobotPose::new(rxy[0], rxy[1], yaw);
+    let robot = alc_types::Pose2::new(rxy[0], rxy[1], yaw);
     let osm = args
         .osm
         .unwrap_or([rxy[0] + 15.0 * yaw.cos(), rxy[1] + 15.0 * yaw.sin()]);

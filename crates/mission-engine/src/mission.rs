@@ -52,9 +52,9 @@ impl SimConfig {
 /// `metrics.json` of a mission into `dir`.
 pub fn write_mission_files(dir: &Path, r: &MissionResult) -> Result<()> {
     create_dir(dir)?;
-    sim::metrics::write_tum(dir.join("groundtruth.tum"), &r.true_trajectory())?;
-    sim::metrics::write_tum(dir.join("online.tum"), &r.online_trajectory())?;
-    sim::metrics::write_tum(dir.join("final.tum"), &r.final_trajectory())?;
+    trajeval::write_tum(dir.join("groundtruth.tum"), &r.true_trajectory())?;
+    trajeval::write_tum(dir.join("online.tum"), &r.online_trajectory())?;
+    trajeval::write_tum(dir.join("final.tum"), &r.final_trajectory())?;
     #[derive(Serialize)]
     struct Out<'a> {
         strategy: &'a str,

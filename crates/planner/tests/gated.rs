@@ -12,11 +12,11 @@ use planner::{Decision, MissionState, Strategy};
 fn with_slam<'a>(f: &'a Fixture, slam: &'a AnchoredSlam) -> MissionState<'a> {
     let mut st = f.state();
     st.slam = slam;
-    st.covariance = [
+    st.covariance = alc_types::Cov3::from_rows([
         [slam.var_current, 0.0, 0.0],
         [0.0, slam.var_current, 0.0],
         [0.0, 0.0, 1e-4],
-    ];
+    ]);
     st
 }
 
@@ -44,7 +44,7 @@ const SHORTEST: [usize; 9] = [11, 10, 9, 8, 11, 12, 6, 12, 1];
 fn detours_when_the_plan_leaves_a_long_stretch_without_a_revisit() {
     let (f, slam) = at_11(&WASTEFUL, 6.0);
     let mut s = GatedAlc::default();
-    match s.decide(&with_slam(&f, &slam)) {
+    match s.decide(&with_slam(&f, &slam)).unwrap() {
         Decision::Replace { route, loop_target } => {
             assert_eq!(route.nodes.first(), Some(&ix(&[11])[0]));
             assert_eq!(route.nodes.last(), Some(&0), "ends at the mission's end");
@@ -65,7 +65,7 @@ fn a_high_length_price_keeps_the_shortest_plan() {
         length_price: 1e3,
         ..GatedParams::default()
     });
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
     assert_eq!(s.replans().len(), 1, "evaluated, declined");
     assert_eq!(s.replans()[0].chosen, None);
     assert!(s.replans()[0].score <= s.params().min_net_saving);
@@ -80,14 +80,14 @@ fn the_ablation_without_the_gate_acts_where_the_gate_declines() {
         length_price: 1e3,
         ..GatedParams::default()
     });
-    assert!(matches!(s.decide(&st), Decision::Replace { .. }));
+    assert!(matches!(s.decide(&st).unwrap(), Decision::Replace { .. }));
     assert_eq!(s.name(), "gated");
     // Below its threshold it never evaluates.
     let mut s = GatedAlc::new(GatedParams {
         trigger: Trigger::Threshold(Threshold::Dopt(f64::INFINITY)),
         ..GatedParams::default()
     });
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
     assert!(s.replans().is_empty());
 }
 
@@ -102,7 +102,7 @@ fn no_evaluation_when_the_plan_is_about_to_revisit_a_place() {
         var_current: 36.0,
     };
     let mut s = GatedAlc::default();
-    assert_eq!(s.decide(&with_slam(&f, &slam)), Decision::Continue);
+    assert_eq!(s.decide(&with_slam(&f, &slam)).unwrap(), Decision::Continue);
     assert!(s.replans().is_empty());
 }
 
@@ -110,7 +110,7 @@ fn no_evaluation_when_the_plan_is_about_to_revisit_a_place() {
 fn small_uncertainty_is_not_even_evaluated() {
     let (f, slam) = at_11(&WASTEFUL, 0.01);
     let mut s = GatedAlc::default();
-    assert_eq!(s.decide(&with_slam(&f, &slam)), Decision::Continue);
+    assert_eq!(s.decide(&with_slam(&f, &slam)).unwrap(), Decision::Continue);
     assert!(s.replans().is_empty());
 }
 
@@ -122,14 +122,14 @@ fn a_stricter_gate_or_no_length_budget_declines() {
         min_net_saving: 100.0,
         ..GatedParams::default()
     });
-    assert_eq!(s.decide(&st), Decision::Continue);
+    assert_eq!(s.decide(&st).unwrap(), Decision::Continue);
     assert_eq!(s.replans()[0].chosen, None);
     // A detour that lengthens the rest needs budget: with none, only shorter rests remain.
     let mut s = GatedAlc::new(GatedParams {
         length_budget: 0.0,
         ..GatedParams::default()
     });
-    if let Decision::Replace { .. } = s.decide(&st) {
+    if let Decision::Replace { .. } = s.decide(&st).unwrap() {
         assert!(s.replans()[0].extra_m <= 0.0);
     }
 }
@@ -174,7 +174,8 @@ fn closure_chance_is_learned_from_the_robots_own_revisits() {
         st.travelled_m = travelled_m;
         st.uncertainty_dopt = dopt;
         // Keep the strategy from evaluating: only the bookkeeping is under test.
-        st.covariance = [[1e-6, 0.0, 0.0], [0.0, 1e-6, 0.0], [0.0, 0.0, 1e-9]];
+        st.covariance =
+            alc_types::Cov3::from_rows([[1e-6, 0.0, 0.0], [0.0, 1e-6, 0.0], [0.0, 0.0, 1e-9]]);
         st
     }
     let prior = s.closure_chance(&f_a.state());

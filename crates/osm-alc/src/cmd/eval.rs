@@ -2,8 +2,8 @@
 //! them (`evo_ape` / `evo_rpe` with `--t_max_diff 0.01`, translation part).
 
 use super::Output;
-use sim::metrics::{Align, Format};
 use std::path::PathBuf;
+use trajeval::{Align, Format};
 
 /// Arguments of `osm-alc eval`.
 #[derive(clap::Args, Debug)]

@@ -404,12 +404,9 @@ impl Strategy for GatedAlc {
         &self.records
     }
 
-    fn decide(&mut self, state: &MissionState<'_>) -> Decision {
-        if let Err(e) = super::check_state(state) {
-            tracing::warn!("{}: {e}; keeping the plan", self.name);
-            return Decision::Continue;
-        }
-        self.decide_checked(state)
+    fn decide(&mut self, state: &MissionState<'_>) -> crate::Result<Decision> {
+        super::check_state(state)?;
+        Ok(self.decide_checked(state))
     }
 }
 
@@ -453,8 +450,8 @@ struct Walk {
 impl<'s, 'a> Walker<'s, 'a> {
     fn new(state: &'s MissionState<'a>, p_close: f64, past: (f64, f64)) -> Self {
         let cov_body = predict::mat3(&state.covariance);
-        let yaw_now = state.estimate[2];
-        let p_now = Vector2::new(state.estimate[0], state.estimate[1]);
+        let yaw_now = state.estimate.yaw_rad;
+        let p_now = Vector2::new(state.estimate.x_m, state.estimate.y_m);
         let lc = predict::mat3(&state.loop_closure_cov);
         let lc_pos = 0.5 * (lc[(0, 0)] + lc[(1, 1)]);
         let next = &state.graph.nodes[state.next_node];
@@ -494,9 +491,9 @@ impl<'s, 'a> Walker<'s, 'a> {
             let joint = predict::mat6(&st.slam.joint_marginal(self.current_key, k)?);
             let est_k = st.slam.estimate(k);
             let yaw_k = est_k
-                .map(|e| e[2])
+                .map(|e| e.yaw_rad)
                 .or_else(|| super::arrival_heading(st.graph, st.traversed, v))?;
-            let p_k = est_k.map_or(self.node_pos(v), |e| Vector2::new(e[0], e[1]));
+            let p_k = est_k.map_or(self.node_pos(v), |e| Vector2::new(e.x_m, e.y_m));
             let w = predict::joint_to_world(&joint, self.yaw_now, yaw_k);
             Some(OldPlace {
                 s_cc: w.fixed_view::<3, 3>(0, 0).into_owned(),
