@@ -305,8 +305,11 @@ mod tests {
 
     #[test]
     fn library_errors_by_type() {
-        let e = posegraph::Error::NotPositiveDefinite("information at line 5".into());
+        let e = posegraph::Error::Singular("the normal equations".into());
         assert_eq!(class_of(&e), Some(ErrorClass::Numerical));
+        // An information matrix in an input file that is not positive definite is bad input.
+        let e = posegraph::Error::NotPositiveDefinite("information at line 5".into());
+        assert_eq!(class_of(&e), Some(ErrorClass::BadInput));
         let e = posegraph::Error::UnknownVertex("7".into());
         assert_eq!(class_of(&e), Some(ErrorClass::BadInput));
         let e = std::io::Error::other("x");

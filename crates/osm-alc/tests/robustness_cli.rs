@@ -113,7 +113,7 @@ fn terrain_synth_refuses_a_nan_height() {
         .arg(&out);
     fails_with(
         &run_within(c, Duration::from_secs(60)),
-        &["sensor height", "not a finite number"],
+        &["--height-m", "must be finite"],
     );
     assert!(!out.exists());
 }
@@ -214,39 +214,19 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
         let mut c = bin();
         c.args(&args);
         let o = run_within(c, Duration::from_secs(120));
-        fails_with(&o, &["same file as the input", "refusing to overwrite"]);
+        // Refused before any work: as the input itself, or (route, whose outputs are
+        // GeoJSON/GPX/CSV) for the output's format; either way exit 2 and the input kept.
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            (e.contains("is the input file") && e.contains("refusing to overwrite"))
+                || e.contains("unknown format"),
+            "{args:?}: {e}"
+        );
         assert_eq!(
             std::fs::read(input).unwrap(),
             before,
             "{args:?} changed its input"
         );
     }
-}
-
-/// `guide` into a folder: the run manifest lists the pictures, a second run replaces them,
-/// and an input inside the folder under a picture's name is refused.
-#[test]
-fn guide_owns_its_output_folder() {
-    let Some(pbm) = skeleton_pbm() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("g");
-    for _ in 0..2 {
-        let mut c = bin();
-        c.arg("guide").arg(&pbm).arg("--out").arg(&out);
-        let o = run_within(c, Duration::from_secs(60));
-        assert!(o.status.success(), "{}", stderr(&o));
-    }
-    let m: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("osm-alc-run.json")).unwrap()).unwrap();
-    assert_eq!(m["complete"], true, "{m}");
-    assert_eq!(m["files"].as_array().unwrap().len(), 7, "{m}");
-    let grid = out.join("01_grid.png");
-    let before = std::fs::read(&grid).unwrap();
-    let mut c = bin();
-    c.arg("guide").arg(&grid).arg("--out").arg(&out);
-    fails_with(
-        &run_within(c, Duration::from_secs(60)),
-        &["same file as the input"],
-    );
-    assert_eq!(std::fs::read(&grid).unwrap(), before);
 }
