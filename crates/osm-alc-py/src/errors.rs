@@ -44,7 +44,8 @@ fn io_err(path: &std::path::Path, e: &std::io::Error) -> PyErr {
 impl ToPyErr for roadgraph::Error {
     fn to_py_err(self) -> PyErr {
         match &self {
-            roadgraph::Error::Io { path, source } => io_err(path, source),
+            roadgraph::Error::Io { path, source }
+            | roadgraph::Error::File(outputs::Error::Io { path, source }) => io_err(path, source),
             _ => PyValueError::new_err(self.to_string()),
         }
     }
