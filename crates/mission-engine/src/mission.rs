@@ -243,14 +243,16 @@ pub struct DemoRequest {
     pub command: String,
 }
 
+/// The demo's default strategies: without active loop closure, the paper's, and ours. The
+/// `gated` family is left to `--strategies` so that the newcomer's first command stays quick.
+pub const DEMO_STRATEGIES: &[&str] = &["none", "paper", "resistance"];
+
 impl DemoRequest {
-    /// The strategies in run order (an explicitly empty list is refused).
+    /// The strategies in run order (an explicitly empty list is refused); by default
+    /// [`DEMO_STRATEGIES`].
     pub fn names(&self) -> Result<Vec<String>> {
         match &self.strategies {
-            None => Ok(planner::STRATEGY_NAMES
-                .iter()
-                .map(|s| s.to_string())
-                .collect()),
+            None => Ok(DEMO_STRATEGIES.iter().map(|s| s.to_string()).collect()),
             Some(v) if v.iter().all(|s| s.trim().is_empty()) => {
                 Err(Error::option("--strategies", "give at least one strategy"))
             }
