@@ -9,8 +9,11 @@ use pyo3::prelude::*;
 
 mod errors;
 mod graph;
+mod pgo;
+mod plan;
 mod progress;
 mod routes;
+mod trajectory;
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -23,5 +26,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(routes::chinese_postman, m)?)?;
     m.add_function(wrap_pyfunction!(routes::rural_postman, m)?)?;
     m.add_function(wrap_pyfunction!(routes::route_dopt, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_class::<pgo::NativePoseGraph>()?;
+    m.add_class::<trajectory::NativeTrajectory>()?;
+    m.add_function(wrap_pyfunction!(trajectory::evaluate, m)?)?;
     Ok(())
 }

@@ -10,15 +10,24 @@ for bad input (naming the file and position where there is one), :class:`Numeric
 
 from ._native import InternalError, NumericalError
 from ._graph import RoadGraph, from_networkx, read_osm
-from ._routes import Route, chinese_postman, rural_postman
+from ._posegraph import PoseGraph, marginal, optimize_pose_graph, read_pose_graph
+from ._routes import Route, chinese_postman, plan, rural_postman
+from ._trajectory import ape, rpe
 
 __all__ = [
     "InternalError",
     "NumericalError",
+    "PoseGraph",
     "RoadGraph",
     "Route",
+    "ape",
     "chinese_postman",
     "from_networkx",
+    "marginal",
+    "optimize_pose_graph",
+    "plan",
     "read_osm",
+    "read_pose_graph",
+    "rpe",
     "rural_postman",
 ]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 from xml.sax.saxutils import escape
 
@@ -234,5 +233,40 @@ def rural_postman(G, required_edges: Iterable[Sequence[Any]], start: NodeId, end
     return Route(g, _native.rural_postman(g._g, sorted(set(req)), s, t, progress), "rural_postman")
 
 
-def _finite(x: float) -> float:
-    return x if math.isfinite(x) else float("nan")
+def plan(G, start: Optional[NodeId] = None, attempts: int = 2000, search: str = "local",
+         seed: int = 1, *, length: str = "length", progress: Optional[Progress] = None) -> Route:
+    """The global route plan (paper Eq. 5): among the Chinese Postman circuits (all have the
+    same length), the one whose abstract pose graph has the best D-optimality.
+
+    Args:
+        G: a :class:`RoadGraph` or any networkx graph.
+        start: the node id where the circuit starts and ends (default: the first node).
+        attempts: budget of candidate evaluations.
+        search: ``"local"`` (ours: iterated local search over the circuit's transitions,
+            scored incrementally) or ``"random"`` (the paper's random circuit sampling).
+        seed: seed of all randomness; equal seeds give equal plans.
+        length: edge attribute of the length in metres, for networkx input.
+        progress: optional ``progress(evaluations, budget, message)`` callback.
+
+    Returns:
+        The best circuit. ``route.extra`` holds the search figures: ``best_dopt``,
+        ``best_log_det``, ``worst_dopt``, ``cpp_dopt`` (the deterministic Chinese Postman
+        circuit's), ``best_dopt_per_m``, ``attempts``, ``distinct_solutions``,
+        ``converged``, ``elapsed_s``, ``evaluations_per_s``, ``length_m``, ``poses``,
+        ``core_dim``, ``history`` (``[evaluations, best D-opt]`` at each improvement).
+
+    Raises:
+        ValueError: unknown start node or search, ``attempts < 1``, a disconnected graph.
+    """
+    g = _graph(G, length)
+    s = _start_index(g, start)
+    if search not in ("local", "random"):
+        raise ValueError(f"unknown search {search!r} (expected 'local' or 'random')")
+    if int(attempts) < 1:
+        raise ValueError(f"attempts = {attempts}: must be >= 1")
+    if int(seed) < 0:
+        raise ValueError(f"seed = {seed}: must be >= 0")
+    native, figures = _native.plan(g._g, s, int(attempts), search, int(seed), progress)
+    extra = json.loads(figures)
+    extra["search"] = search
+    return Route(g, native, "plan", extra)
