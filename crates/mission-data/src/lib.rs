@@ -22,10 +22,12 @@ pub mod result;
 pub mod world;
 
 pub use params::{
-    LoopClosureParams, MissionConfig, OdometryParams, OutlierRejection, ParamError, WorldParams,
+    DescriptorKind, FrontEnd, IcpSettings, LoopClosureParams, MissionConfig, OdometryParams,
+    OutlierRejection, ParamError, ScanPattern, SensorParams, WorldParams,
 };
 pub use result::{
-    FailedReplan, KeyframeRecord, LoopClosureRecord, MissionMetrics, MissionResult, MissionTimings,
-    Progress, ReplanEvent,
+    CandidateRecord, CandidateRejection, FailedReplan, KeyframeRecord, LoopClosureRecord,
+    MissionMetrics, MissionResult, MissionTimings, Progress, ReplanEvent, SensorKeyframeRecord,
+    SensorLog, SensorTimings,
 };
 pub use world::{HardRegion, WorldView};

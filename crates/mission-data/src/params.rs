@@ -353,6 +353,9 @@ pub struct MissionConfig {
     pub max_travel_factor: f64,
     /// After this many replacements the strategy is no longer consulted.
     pub max_replans: usize,
+    /// Where loop closures come from: the probability model of `sim::loops` (default) or
+    /// the simulated LiDAR, place recognition and ICP verification (`sim::sensor`).
+    pub front_end: FrontEnd,
 }
 
 impl Default for MissionConfig {
@@ -365,6 +368,7 @@ impl Default for MissionConfig {
             prior_sigma: [1e-3, 1e-3, 1e-4],
             max_travel_factor: 4.0,
             max_replans: 10_000,
+            front_end: FrontEnd::Model,
         }
     }
 }
@@ -402,7 +406,362 @@ impl MissionConfig {
             "finite and ≥ 1",
         )?;
         self.odometry.validate()?;
-        self.loops.validate()
+        self.loops.validate()?;
+        match &self.front_end {
+            FrontEnd::Model => Ok(()),
+            FrontEnd::Sensor(p) => p.validate(),
+        }
+    }
+}
+
+/// The loop-closure front end of a mission.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FrontEnd {
+    /// The detection-probability model of `sim::loops` ([`LoopClosureParams`]).
+    #[default]
+    Model,
+    /// LiDAR ray-cast at the true pose over the 3-D world built from the map, a place
+    /// descriptor, k-d tree retrieval and ICP verification (`sim::sensor`).
+    Sensor(SensorParams),
+}
+
+impl FrontEnd {
+    /// The sensor parameters, if this is the sensor front end.
+    pub fn sensor(&self) -> Option<&SensorParams> {
+        match self {
+            FrontEnd::Model => None,
+            FrontEnd::Sensor(p) => Some(p),
+        }
+    }
+}
+
+/// The simulated LiDAR's scan pattern.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScanPattern {
+    /// Velodyne HDL-64E with the KITTI geometry (128,000 rays per scan).
+    #[default]
+    Hdl64,
+    /// Livox Mid-360 (the paper's sensor), non-repetitive; see
+    /// [`SensorParams::mid360_frames`].
+    Mid360,
+}
+
+impl std::str::FromStr for ScanPattern {
+    type Err = ParamError;
+    fn from_str(s: &str) -> Result<Self, ParamError> {
+        match s {
+            "hdl64" | "hdl64e" => Ok(ScanPattern::Hdl64),
+            "mid360" => Ok(ScanPattern::Mid360),
+            _ => Err(ParamError {
+                group: "sensor",
+                name: "pattern",
+                value: format!("{s:?}"),
+                expected: "hdl64 or mid360",
+            }),
+        }
+    }
+}
+
+/// The place descriptor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DescriptorKind {
+    /// Scan Context (Kim and Kim, IROS 2018).
+    ScanContext,
+    /// LiDAR-Iris (Wang et al., IROS 2020), the paper's choice.
+    #[default]
+    Iris,
+}
+
+impl DescriptorKind {
+    /// The default acceptance threshold on the descriptor distance: the F1-maximising
+    /// threshold of the HDL-64E precision–recall run (`docs/results/sensor.md`), rounded up.
+    pub fn default_max_distance(self) -> f64 {
+        match self {
+            DescriptorKind::ScanContext => 0.42,
+            DescriptorKind::Iris => 0.38,
+        }
+    }
+}
+
+impl std::str::FromStr for DescriptorKind {
+    type Err = ParamError;
+    fn from_str(s: &str) -> Result<Self, ParamError> {
+        match s {
+            "scancontext" | "scan-context" | "sc" => Ok(DescriptorKind::ScanContext),
+            "iris" | "lidar-iris" => Ok(DescriptorKind::Iris),
+            _ => Err(ParamError {
+                group: "sensor",
+                name: "descriptor",
+                value: format!("{s:?}"),
+                expected: "scancontext or iris",
+            }),
+        }
+    }
+}
+
+/// ICP parameters of the verification (as `placerec::icp::IcpParams`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct IcpSettings {
+    /// Voxel of the candidate (target) cloud, metres.
+    pub target_voxel_m: f64,
+    /// Voxel of the query (source) cloud, metres.
+    pub source_voxel_m: f64,
+    /// Points farther than this from the sensor are not used, metres.
+    pub max_range_m: f64,
+    /// Neighbours for a target normal.
+    pub normal_neighbours: usize,
+    /// Iterations at most.
+    pub max_iterations: usize,
+    /// Correspondence distance at the first iteration, metres.
+    pub max_correspondence_start_m: f64,
+    /// Correspondence distance from the middle iteration on, metres.
+    pub max_correspondence_end_m: f64,
+    /// A final correspondence within this distance is an inlier, metres.
+    pub inlier_m: f64,
+    /// Huber threshold on the point-to-plane residual, metres.
+    pub huber_m: f64,
+}
+
+impl Default for IcpSettings {
+    fn default() -> Self {
+        Self {
+            target_voxel_m: 0.3,
+            source_voxel_m: 0.6,
+            max_range_m: 60.0,
+            normal_neighbours: 10,
+            max_iterations: 40,
+            max_correspondence_start_m: 5.0,
+            max_correspondence_end_m: 1.0,
+            inlier_m: 0.5,
+            huber_m: 0.2,
+        }
+    }
+}
+
+/// Parameters of the sensor front end (see `sim::sensor`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SensorParams {
+    /// Scan pattern.
+    pub pattern: ScanPattern,
+    /// Place descriptor.
+    pub descriptor: DescriptorKind,
+    /// Mid-360 frames (0.1 s each) accumulated into one keyframe scan (the pattern is
+    /// non-repetitive: one frame is sparse).
+    pub mid360_frames: usize,
+    /// Sensor height above the road, metres.
+    pub sensor_height_m: f64,
+    /// Run place recognition at every this-many keyframes (1: every keyframe).
+    pub every_keyframes: usize,
+    /// Candidates retrieved from the place database per query.
+    pub retrieval_k: usize,
+    /// ICP verifications at most per keyframe (the best candidates within the descriptor
+    /// threshold first); the others are recorded as not verified.
+    pub max_icp_per_keyframe: usize,
+    /// The most recent keyframes are not candidates (the robot has not left them).
+    pub exclude_recent_keyframes: usize,
+    /// Keyframes after an accepted closure during which no query is made.
+    pub cooldown_keyframes: usize,
+    /// Candidates farther than this in descriptor distance are rejected before ICP
+    /// (`None`: [`DescriptorKind::default_max_distance`]).
+    pub max_descriptor_distance: Option<f64>,
+    /// Least ICP fitness.
+    pub min_fitness: f64,
+    /// Largest inlier point-to-plane RMSE, metres.
+    pub max_rmse_m: f64,
+    /// Least smallest eigenvalue of the planar (x, y) information, 1/m².
+    pub min_xy_information: f64,
+    /// Least ratio of the smallest to the largest (x, y) information eigenvalue.
+    pub min_xy_ratio: f64,
+    /// Largest horizontal distance between the aligned sensors, metres.
+    pub max_offset_m: f64,
+    /// ICP.
+    pub icp: IcpSettings,
+    /// Standard deviations added (as variances) to the covariance of each ICP closure,
+    /// order x, y, yaw (m, m, rad): ICP's information treats every point as independent
+    /// and is optimistic.
+    pub covariance_floor_sigma: [f64; 3],
+    /// An accepted closure is recorded as true when the two true poses are within this
+    /// distance, metres (evaluation only; the robot never sees it).
+    pub true_closure_m: f64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        Self {
+            pattern: ScanPattern::Hdl64,
+            descriptor: DescriptorKind::Iris,
+            mid360_frames: 5,
+            sensor_height_m: 1.73,
+            every_keyframes: 1,
+            retrieval_k: 3,
+            max_icp_per_keyframe: 1,
+            exclude_recent_keyframes: 30,
+            cooldown_keyframes: 10,
+            max_descriptor_distance: None,
+            min_fitness: 0.5,
+            max_rmse_m: 0.2,
+            min_xy_information: 1e3,
+            min_xy_ratio: 0.02,
+            max_offset_m: 15.0,
+            icp: IcpSettings::default(),
+            covariance_floor_sigma: [0.05, 0.05, 0.005],
+            true_closure_m: 5.0,
+        }
+    }
+}
+
+impl SensorParams {
+    /// The descriptor-distance threshold in use.
+    pub fn max_distance(&self) -> f64 {
+        self.max_descriptor_distance
+            .unwrap_or_else(|| self.descriptor.default_max_distance())
+    }
+
+    /// Check the parameters, naming the first bad one.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        const G: &str = "sensor";
+        check(
+            (1..=50).contains(&self.mid360_frames),
+            G,
+            "mid360_frames",
+            self.mid360_frames,
+            "1..=50",
+        )?;
+        check(
+            self.sensor_height_m.is_finite() && (0.1..=10.0).contains(&self.sensor_height_m),
+            G,
+            "sensor_height_m",
+            self.sensor_height_m,
+            "in [0.1, 10] m",
+        )?;
+        check(
+            self.every_keyframes >= 1,
+            G,
+            "every_keyframes",
+            self.every_keyframes,
+            "≥ 1",
+        )?;
+        check(
+            (1..=100).contains(&self.retrieval_k),
+            G,
+            "retrieval_k",
+            self.retrieval_k,
+            "1..=100",
+        )?;
+        check(
+            (1..=100).contains(&self.max_icp_per_keyframe),
+            G,
+            "max_icp_per_keyframe",
+            self.max_icp_per_keyframe,
+            "1..=100",
+        )?;
+        check(
+            self.exclude_recent_keyframes >= 1,
+            G,
+            "exclude_recent_keyframes",
+            self.exclude_recent_keyframes,
+            "≥ 1",
+        )?;
+        check(
+            self.max_descriptor_distance
+                .is_none_or(|d| d.is_finite() && (0.0..=1.0).contains(&d)),
+            G,
+            "max_descriptor_distance",
+            self.max_descriptor_distance,
+            "none, or in [0, 1]",
+        )?;
+        check(
+            prob(self.min_fitness),
+            G,
+            "min_fitness",
+            self.min_fitness,
+            "in [0, 1]",
+        )?;
+        check(
+            pos(self.max_rmse_m),
+            G,
+            "max_rmse_m",
+            self.max_rmse_m,
+            "finite and > 0",
+        )?;
+        check(
+            self.min_xy_information.is_finite() && self.min_xy_information >= 0.0,
+            G,
+            "min_xy_information",
+            self.min_xy_information,
+            "finite and ≥ 0",
+        )?;
+        check(
+            prob(self.min_xy_ratio),
+            G,
+            "min_xy_ratio",
+            self.min_xy_ratio,
+            "in [0, 1]",
+        )?;
+        check(
+            pos(self.max_offset_m),
+            G,
+            "max_offset_m",
+            self.max_offset_m,
+            "finite and > 0",
+        )?;
+        check(
+            self.covariance_floor_sigma
+                .iter()
+                .all(|s| s.is_finite() && *s >= 0.0),
+            G,
+            "covariance_floor_sigma",
+            self.covariance_floor_sigma,
+            "each finite and ≥ 0",
+        )?;
+        check(
+            pos(self.true_closure_m),
+            G,
+            "true_closure_m",
+            self.true_closure_m,
+            "finite and > 0",
+        )?;
+        let i = &self.icp;
+        for (name, v) in [
+            ("icp.target_voxel_m", i.target_voxel_m),
+            ("icp.source_voxel_m", i.source_voxel_m),
+            ("icp.max_range_m", i.max_range_m),
+            (
+                "icp.max_correspondence_start_m",
+                i.max_correspondence_start_m,
+            ),
+            ("icp.max_correspondence_end_m", i.max_correspondence_end_m),
+            ("icp.inlier_m", i.inlier_m),
+            ("icp.huber_m", i.huber_m),
+        ] {
+            check(pos(v), G, name, v, "finite and > 0")?;
+        }
+        check(
+            i.target_voxel_m <= 5.0 && i.source_voxel_m <= 5.0,
+            G,
+            "icp.voxel_m",
+            [i.target_voxel_m, i.source_voxel_m],
+            "at most 5 m",
+        )?;
+        check(
+            (3..=100).contains(&i.normal_neighbours),
+            G,
+            "icp.normal_neighbours",
+            i.normal_neighbours,
+            "3..=100",
+        )?;
+        check(
+            (1..=1000).contains(&i.max_iterations),
+            G,
+            "icp.max_iterations",
+            i.max_iterations,
+            "1..=1000",
+        )
     }
 }
 
@@ -447,6 +806,58 @@ mod tests {
         assert!((p.probability_at(5.0) - 0.8 * 0.75).abs() < 1e-15);
         assert_eq!(p.probability_at(10.5), 0.0);
         assert_eq!(p.probability_at(f64::NAN), 0.0);
+    }
+
+    #[test]
+    fn bad_sensor_parameters_are_named() {
+        let mut p = SensorParams::default();
+        p.validate().unwrap();
+        let c = MissionConfig {
+            front_end: FrontEnd::Sensor(SensorParams {
+                retrieval_k: 0,
+                ..SensorParams::default()
+            }),
+            ..MissionConfig::default()
+        };
+        let e = c.validate().unwrap_err();
+        assert_eq!((e.group, e.name), ("sensor", "retrieval_k"));
+        assert!(e.to_string().contains("1..=100"), "{e}");
+        p.icp.max_correspondence_end_m = f64::NAN;
+        assert_eq!(
+            p.validate().unwrap_err().name,
+            "icp.max_correspondence_end_m"
+        );
+        p = SensorParams {
+            max_descriptor_distance: Some(1.5),
+            ..SensorParams::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "max_descriptor_distance");
+        p = SensorParams {
+            min_fitness: -0.1,
+            ..SensorParams::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "min_fitness");
+        let e = "velodyne".parse::<ScanPattern>().unwrap_err();
+        assert!(e.to_string().contains("hdl64 or mid360"), "{e}");
+        assert!("orb".parse::<DescriptorKind>().is_err());
+        assert_eq!(
+            "sc".parse::<DescriptorKind>(),
+            Ok(DescriptorKind::ScanContext)
+        );
+    }
+
+    #[test]
+    fn front_end_reads_from_json() {
+        let c: MissionConfig = serde_json::from_str(
+            r#"{"front_end": {"kind": "sensor", "pattern": "mid360", "retrieval_k": 5}}"#,
+        )
+        .unwrap();
+        let p = c.front_end.sensor().unwrap();
+        assert_eq!((p.pattern, p.retrieval_k), (ScanPattern::Mid360, 5));
+        assert_eq!(p.descriptor, DescriptorKind::Iris);
+        // Files written before the front end existed read as the model.
+        let old: MissionConfig = serde_json::from_str(r#"{"keyframe_spacing_m": 2.0}"#).unwrap();
+        assert_eq!(old.front_end, FrontEnd::Model);
     }
 
     #[test]

@@ -193,6 +193,145 @@ pub struct MissionResult {
     pub metrics: MissionMetrics,
     /// Wall-time split.
     pub timings: MissionTimings,
+    /// What the sensor front end did (`None` with the model front end).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorLog>,
+}
+
+/// Why the sensor front end turned a candidate down.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CandidateRejection {
+    /// Descriptor distance above the acceptance threshold (no ICP run).
+    DescriptorDistance,
+    /// ICP could not run (too few points, no correspondences).
+    IcpFailed,
+    /// Too few ICP inliers.
+    LowFitness,
+    /// ICP inlier residual too large.
+    HighResidual,
+    /// A horizontal direction is unconstrained (a corridor).
+    Degenerate,
+    /// The aligned sensors are too far apart for a revisit.
+    TooFar,
+    /// Not verified: a closure was already accepted at this keyframe, or its ICP budget
+    /// (`SensorParams::max_icp_per_keyframe`) was spent.
+    NotVerified,
+}
+
+impl CandidateRejection {
+    /// Every reason, in a fixed order (for tables).
+    pub const ALL: [CandidateRejection; 7] = [
+        CandidateRejection::DescriptorDistance,
+        CandidateRejection::IcpFailed,
+        CandidateRejection::LowFitness,
+        CandidateRejection::HighResidual,
+        CandidateRejection::Degenerate,
+        CandidateRejection::TooFar,
+        CandidateRejection::NotVerified,
+    ];
+
+    /// A short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            CandidateRejection::DescriptorDistance => "descriptor distance",
+            CandidateRejection::IcpFailed => "ICP failed",
+            CandidateRejection::LowFitness => "low fitness",
+            CandidateRejection::HighResidual => "high residual",
+            CandidateRejection::Degenerate => "degenerate",
+            CandidateRejection::TooFar => "too far",
+            CandidateRejection::NotVerified => "not verified",
+        }
+    }
+}
+
+/// One retrieved candidate and what verification made of it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CandidateRecord {
+    /// The stored (older) keyframe.
+    pub from: KeyframeId,
+    /// Descriptor distance in [0, 1].
+    pub descriptor_distance: f64,
+    /// `None`: accepted (a loop closure was added); else why not.
+    pub rejection: Option<CandidateRejection>,
+    /// ICP fitness (`None` when ICP did not run).
+    pub fitness: Option<f64>,
+    /// ICP inlier RMSE, metres (`None` when ICP did not run).
+    pub rmse_m: Option<f64>,
+    /// True distance between the two keyframes, metres (evaluation only).
+    pub true_distance_m: f64,
+    /// Whether the two keyframes are truly the same place (within
+    /// `SensorParams::true_closure_m`; evaluation only).
+    pub true_place: bool,
+}
+
+/// What the sensor front end did at one keyframe where it queried the place database.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorKeyframeRecord {
+    /// The keyframe.
+    pub keyframe: KeyframeId,
+    /// Points in its scan.
+    pub scan_points: usize,
+    /// The candidates, best descriptor distance first.
+    pub candidates: Vec<CandidateRecord>,
+}
+
+/// Wall time of the sensor front end's stages, seconds (summed over the mission).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorTimings {
+    /// Building the 3-D world and the ray-casting grid.
+    pub world_s: f64,
+    /// Ray casting the keyframe scans (and the candidates' scans for ICP).
+    pub ray_casting_s: f64,
+    /// Descriptors.
+    pub descriptor_s: f64,
+    /// k-d tree retrieval and re-ranking.
+    pub retrieval_s: f64,
+    /// ICP verification (target preparation and alignment).
+    pub icp_s: f64,
+}
+
+/// The sensor front end's log of a mission.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SensorLog {
+    /// Keyframes whose scan was described and stored.
+    pub scans: usize,
+    /// Mean points per keyframe scan.
+    pub mean_scan_points: f64,
+    /// Per queried keyframe with at least one candidate.
+    pub keyframes: Vec<SensorKeyframeRecord>,
+    /// Candidates retrieved in total.
+    pub candidates: usize,
+    /// Candidates verified by ICP.
+    pub verified: usize,
+    /// Closures accepted (added to the back end).
+    pub accepted: usize,
+    /// Accepted closures between truly different places (farther than
+    /// `SensorParams::true_closure_m`).
+    pub accepted_false: usize,
+    /// Candidates at a true place (within `true_closure_m`) that were verified or turned
+    /// down by their descriptor distance, and rejected (not counting the unverified ones).
+    pub rejected_true: usize,
+    /// Stage timings.
+    pub timings: SensorTimings,
+}
+
+impl SensorLog {
+    /// Rejections per reason, in [`CandidateRejection::ALL`] order.
+    pub fn rejections(&self) -> Vec<(CandidateRejection, usize)> {
+        CandidateRejection::ALL
+            .iter()
+            .map(|&r| {
+                let n = self
+                    .keyframes
+                    .iter()
+                    .flat_map(|k| &k.candidates)
+                    .filter(|c| c.rejection == Some(r))
+                    .count();
+                (r, n)
+            })
+            .collect()
+    }
 }
 
 impl MissionResult {

@@ -48,6 +48,8 @@ pub struct ExperimentSpec {
     pub odometry_noise: f64,
     /// Detection probability of the loop-closure model at distance 0.
     pub loop_detection_probability: Option<f64>,
+    /// The loop-closure front end (`--front-end`; the model by default).
+    pub front_end: mission_data::FrontEnd,
     /// Write the HTML report and figures.
     pub report: bool,
     /// Output folder.
@@ -128,7 +130,11 @@ impl ExperimentSpec {
             self.osm_offset_m,
             self.odometry_noise,
             self.loop_detection_probability
-        )
+        ) + &match &self.front_end {
+            // Unchanged for the model, so that earlier resume stores still match.
+            mission_data::FrontEnd::Model => String::new(),
+            f => format!("front end {f:?}\n"),
+        }
     }
 
     /// The strategies in run order: `none` first, then the others without repeats.
@@ -168,6 +174,7 @@ impl ExperimentSpec {
         if let Some(p) = self.loop_detection_probability {
             c.loops.detection_probability = p;
         }
+        c.front_end = self.front_end.clone();
         c.validate()
             .map_err(|e| Error::option("mission parameters", e.to_string()))?;
         Ok(c)

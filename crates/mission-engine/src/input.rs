@@ -209,6 +209,33 @@ impl MapInput {
         Ok(LoadedMap { graph, report })
     }
 
+    /// The OSM features (buildings, trees, areas, barriers) of the map in the frame of
+    /// `graph` (built from this input), for the sensor front end's 3-D world; `None` for
+    /// formats without them (GeoJSON, CSV).
+    pub fn features(
+        &self,
+        graph: &RoadGraph,
+    ) -> Result<Option<roadgraph::osm::features::OsmFeatures>> {
+        use roadgraph::io::Format;
+        use roadgraph::osm::features;
+        let file = &self.spec.file;
+        if let Some(city) = self.synthetic()? {
+            let xml = roadgraph::synthetic::generate_osm_xml(&city)?;
+            let f = features::read_bytes(xml.as_bytes(), file, Format::OsmXml, &graph.projection)
+                .with_context(|| format!("reading the OSM features of {}", file.display()))?;
+            return Ok(Some(f));
+        }
+        let format = Format::detect(file)
+            .with_context(|| format!("reading the OSM features of {}", file.display()))?;
+        match format {
+            Format::OsmXml | Format::OsmPbf => Ok(Some(
+                features::read(file, format, &graph.projection)
+                    .with_context(|| format!("reading the OSM features of {}", file.display()))?,
+            )),
+            _ => Ok(None),
+        }
+    }
+
     /// [`MapInput::load`], refusing a graph without edges.
     pub fn load_roads(&self) -> Result<LoadedMap> {
         let m = self.load()?;

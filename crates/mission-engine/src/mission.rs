@@ -11,6 +11,7 @@ use outputs::OutDir;
 use rayon::prelude::*;
 use roadgraph::RoadGraph;
 use serde::{Deserialize, Serialize};
+use sim::sensor::SensorWorld;
 use sim::world::{World, WorldParams};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -73,6 +74,8 @@ pub fn write_mission_files(out: &mut OutDir, prefix: &str, r: &MissionResult) ->
         replans: &'a [mission_data::ReplanEvent],
         failed_replans: &'a [mission_data::FailedReplan],
         config: &'a MissionConfig,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        sensor: Option<&'a mission_data::SensorLog>,
     }
     let json = to_json(&Out {
         strategy: &r.strategy,
@@ -83,16 +86,20 @@ pub fn write_mission_files(out: &mut OutDir, prefix: &str, r: &MissionResult) ->
         replans: &r.replans,
         failed_replans: &r.failed_replans,
         config: &r.config,
+        sensor: r.sensor.as_ref(),
     })?;
     put(out, &format!("{prefix}metrics.json"), json.as_bytes())?;
     Ok(())
 }
 
 /// Run one mission of the strategy `name` (default parameters), calling `observer` after
-/// every keyframe.
+/// every keyframe. With the sensor front end, `sensor` is the 3-D world built once for the
+/// map ([`sensor_world`]); `None` builds it from the graph alone.
+#[allow(clippy::too_many_arguments)]
 pub fn run_named(
     g: &RoadGraph,
     world: &World,
+    sensor: Option<&SensorWorld>,
     plan: &arcroute::Route,
     name: &str,
     cfg: &MissionConfig,
@@ -100,8 +107,98 @@ pub fn run_named(
     observer: &mut dyn FnMut(&Progress),
 ) -> Result<MissionResult> {
     let mut strategy = crate::strategies::build(name)?;
-    sim::mission::run_mission_observed(g, world, plan, strategy.as_mut(), cfg, seed, observer)
-        .with_context(|| format!("running the `{name}` mission (seed {seed})"))
+    match sensor {
+        Some(sw) => sim::mission::run_mission_sensor(
+            g,
+            world,
+            sw,
+            plan,
+            strategy.as_mut(),
+            cfg,
+            seed,
+            observer,
+        ),
+        None => sim::mission::run_mission_observed(
+            g,
+            world,
+            plan,
+            strategy.as_mut(),
+            cfg,
+            seed,
+            observer,
+        ),
+    }
+    .with_context(|| format!("running the `{name}` mission (seed {seed})"))
+}
+
+/// The sensor front end's 3-D world when `cfg` selects it (`None` for the model front end):
+/// built from the map's OSM `features` (if any) on the true roads of `world`.
+pub fn sensor_world(
+    g: &RoadGraph,
+    world: &World,
+    features: Option<&roadgraph::osm::features::OsmFeatures>,
+    cfg: &MissionConfig,
+    seed: u64,
+) -> Result<Option<SensorWorld>> {
+    match cfg.front_end.sensor() {
+        None => Ok(None),
+        Some(p) => Ok(Some(
+            SensorWorld::build(g, world, features, p.pattern, seed)
+                .context("building the 3-D world of the sensor front end")?,
+        )),
+    }
+}
+
+/// The front end a command line asks for: `kind` `model` or `sensor` (`None`: keep
+/// `current`, e.g. a config file's), with the sensor's scan pattern, descriptor, retrieval
+/// `k` and descriptor-distance threshold (each `None`: the default, or `current`'s).
+pub fn front_end_from(
+    current: &mission_data::FrontEnd,
+    kind: Option<&str>,
+    pattern: Option<&str>,
+    descriptor: Option<&str>,
+    retrieval_k: Option<usize>,
+    max_descriptor_distance: Option<f64>,
+) -> Result<mission_data::FrontEnd> {
+    use mission_data::FrontEnd;
+    let sensor_flags = pattern.is_some()
+        || descriptor.is_some()
+        || retrieval_k.is_some()
+        || max_descriptor_distance.is_some();
+    let mut p = match (kind, current) {
+        (Some("model"), _) | (None, FrontEnd::Model) => {
+            if sensor_flags {
+                return Err(Error::option(
+                    "--front-end",
+                    "--scan-pattern, --descriptor, --retrieval-k and --max-descriptor-distance need --front-end sensor",
+                ));
+            }
+            return Ok(FrontEnd::Model);
+        }
+        (Some("sensor"), FrontEnd::Sensor(p)) | (None, FrontEnd::Sensor(p)) => p.clone(),
+        (Some("sensor"), FrontEnd::Model) => mission_data::SensorParams::default(),
+        (Some(other), _) => {
+            return Err(Error::option(
+                "--front-end",
+                format!("must be model or sensor, got `{other}`"),
+            ))
+        }
+    };
+    let bad = |flag: &str, e: mission_data::ParamError| Error::option(flag, e.to_string());
+    if let Some(s) = pattern {
+        p.pattern = s.parse().map_err(|e| bad("--scan-pattern", e))?;
+    }
+    if let Some(s) = descriptor {
+        p.descriptor = s.parse().map_err(|e| bad("--descriptor", e))?;
+    }
+    if let Some(k) = retrieval_k {
+        p.retrieval_k = k;
+    }
+    if let Some(d) = max_descriptor_distance {
+        p.max_descriptor_distance = Some(d);
+    }
+    p.validate().map_err(|e| bad("--front-end sensor", e))?;
+    Ok(FrontEnd::Sensor(p))
 }
 
 /// What `osm-alc simulate` asks for.
@@ -190,9 +287,15 @@ pub fn simulate(
     let start = req.start.resolve(&g)?;
     let plan = crate::plan::global_plan(&g, start, req.plan, req.seed)?;
     let world = World::new(&g, &req.config.world, req.seed)?;
+    let features = match req.config.mission.front_end {
+        mission_data::FrontEnd::Model => None,
+        mission_data::FrontEnd::Sensor(_) => req.map.features(&g)?,
+    };
+    let sw = sensor_world(&g, &world, features.as_ref(), &req.config.mission, req.seed)?;
     let r = run_named(
         &g,
         &world,
+        sw.as_ref(),
         &plan.route,
         &req.strategy,
         &req.config.mission,
@@ -323,6 +426,7 @@ pub fn demo(
     let plan = crate::plan::global_plan(&g, start, kind, req.seed)?;
     let plan_s = t_plan.elapsed().as_secs_f64();
     let world = World::new(&g, &req.config.world, req.seed)?;
+    let sw = sensor_world(&g, &world, None, &req.config.mission, req.seed)?;
     let t_missions = Instant::now();
     let results = names
         .par_iter()
@@ -331,6 +435,7 @@ pub fn demo(
             run_named(
                 &g,
                 &world,
+                sw.as_ref(),
                 &plan.route,
                 n,
                 &req.config.mission,

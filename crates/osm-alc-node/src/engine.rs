@@ -597,8 +597,11 @@ impl Engine {
             keyframe_at_node: &self.keyframe_at_node,
             odometry_var_per_m: self.cfg.odometry.var_per_m(),
             loop_closure_cov: self.cfg.loops.covariance(),
-            loop_radius_m: self.cfg.loops.radius_m,
-            loop_detection_probability: self.cfg.loops.detection_probability,
+            detector: Some(planner::DetectorModel {
+                radius_m: self.cfg.loops.radius_m,
+                detection_probability: self.cfg.loops.detection_probability,
+            }),
+            place_closures: &[],
             keyframe_spacing_m: self.cfg.keyframe_spacing_m,
             slam,
         };

@@ -282,47 +282,58 @@ fn accumulate(
         close: 0,
         sq: 0.0,
     };
-    src.par_iter()
-        .fold(zero, |mut acc, p| {
-            let pw = t * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-            let q = [pw.x as f32, pw.y as f32, pw.z as f32];
-            let nn = target
-                .tree
-                .query(&q)
-                .nearest_one::<SquaredEuclidean<f32>>()
-                .execute();
-            if f64::from(nn.distance) > max_d * max_d {
-                return acc;
-            }
-            acc.close += 1;
-            let i = nn.item as usize;
-            let Some(n) = target.normals[i] else {
-                return acc;
-            };
-            let tq = target.points[i];
-            let d = pw.coords - Vector3::new(f64::from(tq[0]), f64::from(tq[1]), f64::from(tq[2]));
-            let r = n.dot(&d);
-            let c = pw.coords.cross(&n);
-            let j = Vector6::new(n.x, n.y, n.z, c.x, c.y, c.z);
-            let w = match huber {
-                Some(delta) if r.abs() > delta => delta / r.abs(),
-                _ => 1.0,
-            };
-            acc.h += w * j * j.transpose();
-            acc.g += w * r * j;
-            acc.n += 1;
-            acc.sq += r * r;
-            acc
+    // Fixed chunks summed in order: the result does not depend on how rayon schedules the
+    // work (a fold/reduce over work-stealing splits would make the sums, and every closure
+    // built from them, differ in the last bits from run to run).
+    let parts: Vec<Normal> = src
+        .par_chunks(ACCUMULATE_CHUNK)
+        .map(|chunk| {
+            chunk.iter().fold(zero(), |mut acc, p| {
+                let pw = t * Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+                let q = [pw.x as f32, pw.y as f32, pw.z as f32];
+                let nn = target
+                    .tree
+                    .query(&q)
+                    .nearest_one::<SquaredEuclidean<f32>>()
+                    .execute();
+                if f64::from(nn.distance) > max_d * max_d {
+                    return acc;
+                }
+                acc.close += 1;
+                let i = nn.item as usize;
+                let Some(n) = target.normals[i] else {
+                    return acc;
+                };
+                let tq = target.points[i];
+                let d =
+                    pw.coords - Vector3::new(f64::from(tq[0]), f64::from(tq[1]), f64::from(tq[2]));
+                let r = n.dot(&d);
+                let c = pw.coords.cross(&n);
+                let j = Vector6::new(n.x, n.y, n.z, c.x, c.y, c.z);
+                let w = match huber {
+                    Some(delta) if r.abs() > delta => delta / r.abs(),
+                    _ => 1.0,
+                };
+                acc.h += w * j * j.transpose();
+                acc.g += w * r * j;
+                acc.n += 1;
+                acc.sq += r * r;
+                acc
+            })
         })
-        .reduce(zero, |mut a, b| {
-            a.h += b.h;
-            a.g += b.g;
-            a.n += b.n;
-            a.close += b.close;
-            a.sq += b.sq;
-            a
-        })
+        .collect();
+    parts.into_iter().fold(zero(), |mut a, b| {
+        a.h += b.h;
+        a.g += b.g;
+        a.n += b.n;
+        a.close += b.close;
+        a.sq += b.sq;
+        a
+    })
 }
+
+/// Source points per parallel work item of [`accumulate`].
+const ACCUMULATE_CHUNK: usize = 512;
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)

@@ -132,7 +132,21 @@ pub fn assess(
     yaw_rad: f32,
     p: &VerifyParams,
 ) -> Result<Verdict> {
-    let res = icp(query, candidate, &yaw_guess(f64::from(yaw_rad)), &p.icp)?;
+    assess_from(query, candidate, &yaw_guess(f64::from(yaw_rad)), p)
+}
+
+/// [`assess`] from a full initial guess `init` (`candidate ≈ init · query`), e.g. the
+/// relative pose of the two keyframes in the current SLAM estimate.
+///
+/// # Errors
+/// As [`verify`].
+pub fn assess_from(
+    query: &[[f32; 3]],
+    candidate: &Target,
+    init: &Isometry3<f64>,
+    p: &VerifyParams,
+) -> Result<Verdict> {
+    let res = icp(query, candidate, init, &p.icp)?;
     let t = res.transform.translation.vector;
     let (lo, hi) = res.xy_information_eigenvalues();
     let rejection = if res.fitness < p.min_fitness {

@@ -23,7 +23,10 @@ pub mod alc;
 pub mod global;
 pub mod strategy;
 use arcroute::{EdgeIx, NodeIx};
-pub use strategy::{Decision, FollowRoute, MissionState, ReplanRecord, SlamView, Strategy};
+pub use strategy::{
+    Decision, DetectorModel, FollowRoute, MissionState, PlaceClosures, ReplanRecord, SlamView,
+    Strategy,
+};
 
 /// Names accepted by [`make_strategy`], in the order reports show them.
 pub const STRATEGY_NAMES: &[&str] = &[

@@ -37,16 +37,64 @@ pub struct MissionState<'a> {
     pub odometry_var_per_m: [f64; 3],
     /// Covariance of a loop-closure measurement, order x, y, yaw.
     pub loop_closure_cov: Cov3,
-    /// Loop-closure detection model: a revisit is recognised only within this true distance
-    /// of an old keyframe, metres.
-    pub loop_radius_m: f64,
-    /// Loop-closure detection model: probability that one keyframe at distance 0 from an old
-    /// keyframe is recognised (falling as `1 − (d / loop_radius_m)²` with distance `d`).
-    pub loop_detection_probability: f64,
+    /// The simulator's loop-closure detection model, given only with the model front end
+    /// (`None` with the sensor front end: a robot does not know such parameters, and its
+    /// strategies must learn from [`MissionState::place_closures`] instead).
+    pub detector: Option<DetectorModel>,
+    /// What the robot observed of its own loop closures, per road-graph node (same index;
+    /// may be empty when the mission does not keep it): revisits of the place and how many
+    /// of them closed a loop.
+    pub place_closures: &'a [PlaceClosures],
     /// Distance between keyframes, metres (how many detection attempts a passage gives).
     pub keyframe_spacing_m: f64,
     /// Read-only view of the SLAM back end, for strategies that query it.
     pub slam: &'a dyn SlamView,
+}
+
+/// The simulator's loop-closure detection model (see `sim::loops`): simulator knowledge,
+/// handed to strategies only with the model front end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorModel {
+    /// A revisit is recognised only within this true distance of an old keyframe, metres.
+    pub radius_m: f64,
+    /// Probability that one keyframe at distance 0 from an old keyframe is recognised
+    /// (falling as `1 − (d / radius_m)²` with distance `d`).
+    pub detection_probability: f64,
+}
+
+/// The robot's own record of one place (road-graph node): how often it came back to it
+/// after mapping it, and how many of those revisits closed a loop (an accepted closure
+/// within a window of road distance around the arrival).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PlaceClosures {
+    /// Arrivals at the place after its first visit.
+    pub revisits: u32,
+    /// Of those, arrivals with an accepted loop closure nearby.
+    pub closed: u32,
+}
+
+impl PlaceClosures {
+    /// The chance that a revisit closes a loop learned from `places` (pooled over them): the
+    /// posterior mean of a Beta prior of mean `prior_mean` worth `prior_weight` revisits.
+    pub fn pooled_chance(places: &[PlaceClosures], prior_mean: f64, prior_weight: f64) -> f64 {
+        let (n, k) = places.iter().fold((0.0, 0.0), |(n, k), p| {
+            (n + f64::from(p.revisits), k + f64::from(p.closed))
+        });
+        let w = if prior_weight.is_finite() {
+            prior_weight.max(0.0)
+        } else {
+            0.0
+        };
+        let m = if prior_mean.is_finite() {
+            prior_mean.clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        if w + n <= 0.0 {
+            return m;
+        }
+        ((m * w + k) / (w + n)).clamp(0.0, 1.0)
+    }
 }
 
 /// Read-only queries a strategy may make of the SLAM back end. Keys are keyframe indices.

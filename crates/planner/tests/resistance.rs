@@ -91,15 +91,21 @@ fn a_detector_that_rarely_recognises_places_makes_detours_pay_less() {
     ));
     let saving_sure = sure.replans()[0].score;
     // A detector that almost never fires: the expected benefit p × benefit vanishes.
+    let model = |p: f64| {
+        Some(planner::DetectorModel {
+            radius_m: 10.0,
+            detection_probability: p,
+        })
+    };
     let never = MissionState {
-        loop_detection_probability: 1e-4,
+        detector: model(1e-4),
         ..st
     };
     let mut s = ResistanceAlc::default();
     assert_eq!(s.decide(&never).unwrap(), Decision::Continue);
     // A weak one (about one passage in three): a detour may still pay, but less.
     let weak = MissionState {
-        loop_detection_probability: 0.03,
+        detector: model(0.03),
         ..st
     };
     let mut s = ResistanceAlc::default();

@@ -201,6 +201,9 @@ fn page(input: &ReportInput<'_>, figs: &[plots::Figure]) -> Markup {
                 @for r in &input.results {
                     h3 { (r.strategy) " (seed " (r.seed) ")" }
                     (table::detail_html(r))
+                    @if let Some(log) = &r.sensor {
+                        (sensor_html(log))
+                    }
                 }
                 @if let Some(r) = input.results.first() {
                     details { summary { "Mission configuration" } pre { (pretty_json(&r.config)) } }
@@ -210,6 +213,28 @@ fn page(input: &ReportInput<'_>, figs: &[plots::Figure]) -> Markup {
                 }
             }
         }
+    }
+}
+
+/// The sensor front end's figures of one mission: scans, candidates, closures (true and
+/// false), rejections by reason, stage times.
+fn sensor_html(log: &mission_data::SensorLog) -> Markup {
+    let t = &log.timings;
+    html! {
+        h4 { "Sensor front end" }
+        table.facts { tbody {
+            tr { th { "scans" } td { (log.scans) " (mean " (format!("{:.0}", log.mean_scan_points)) " points)" } }
+            tr { th { "candidates retrieved / verified by ICP" } td { (log.candidates) " / " (log.verified) } }
+            tr { th { "closures accepted (false: farther than the true-place distance)" } td { (log.accepted) " (" (log.accepted_false) " false)" } }
+            tr { th { "candidates at a true place that were rejected" } td { (log.rejected_true) } }
+            @for (why, n) in log.rejections() {
+                tr { th { "rejected: " (why.name()) } td { (n) } }
+            }
+            tr { th { "stage wall time, s" } td { (format!(
+                "world {:.2}, ray casting {:.2}, descriptor {:.2}, retrieval {:.2}, ICP {:.2}",
+                t.world_s, t.ray_casting_s, t.descriptor_s, t.retrieval_s, t.icp_s
+            )) } }
+        } }
     }
 }
 

@@ -395,6 +395,34 @@ impl Draw for MapPlot<'_> {
                 PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.35).stroke_width(1))
             });
         let red = RGBColor(220, 20, 20);
+        if let Some(log) = &r.sensor {
+            // Candidates the sensor front end verified by ICP and rejected.
+            let grey = RGBColor(90, 90, 200).mix(0.6);
+            let rejected: Vec<_> = log
+                .keyframes
+                .iter()
+                .flat_map(|k| k.candidates.iter().map(move |c| (k.keyframe, c)))
+                .filter(|(_, c)| c.fitness.is_some() && c.rejection.is_some())
+                .filter_map(|(to, c)| {
+                    let a = r.keyframes.get(c.from.index())?;
+                    let b = r.keyframes.get(to.index())?;
+                    Some(PathElement::new(
+                        vec![
+                            (a.true_pose.x_m, a.true_pose.y_m),
+                            (b.true_pose.x_m, b.true_pose.y_m),
+                        ],
+                        grey.stroke_width(1),
+                    ))
+                })
+                .collect();
+            chart
+                .draw_series(rejected)
+                .map_err(err)?
+                .label("candidate rejected by ICP verification")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                });
+        }
         chart
             .draw_series(r.loop_closures.iter().filter_map(|lc| {
                 let a = r.keyframes.get(lc.from.index())?;

@@ -7,6 +7,8 @@
 //!   odometry between keyframes.
 //! * [`loops`]: the loop-closure detection model (range, probability, noisy relative pose,
 //!   false positives).
+//! * [`sensor`]: the sensor front end (LiDAR over the 3-D world from OSM, place recognition,
+//!   ICP verification), selected by [`mission_data::FrontEnd::Sensor`].
 //! * [`robustness`]: false loop closures injected with the model front end, replayed through
 //!   each outlier-rejection method of the back end.
 //! * [`slam`]: the pose-graph back end in the loop, viewed by planners through
@@ -69,6 +71,9 @@ pub enum Error {
     /// From the terrain pipeline (guidance loop).
     #[error("guidance loop, terrain: {0}")]
     Terrain(#[from] terrain::Error),
+    /// Building the 3-D world of the sensor front end.
+    #[error("sensor front end, 3-D world: {0}")]
+    World3d(#[from] world3d::Error),
     /// From the guidance pipeline (guidance loop).
     #[error("guidance loop: {0}")]
     Guidance(#[from] guidance::Error),
@@ -194,5 +199,6 @@ pub mod loops;
 pub mod mission;
 pub mod robot;
 pub mod robustness;
+pub mod sensor;
 pub mod slam;
 pub mod world;

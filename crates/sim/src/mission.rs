@@ -22,6 +22,7 @@
 
 use crate::loops::LoopDetector;
 use crate::robot::Robot;
+use crate::sensor::{SensorFrontEnd, SensorWorld};
 use crate::slam::{uncertainty, Slam};
 use crate::world::World;
 use crate::{Error, Result};
@@ -36,8 +37,8 @@ use std::time::Instant;
 use trajeval::{self as metrics, Align, Stats};
 
 pub use mission_data::{
-    FailedReplan, KeyframeRecord, LoopClosureRecord, MissionConfig, MissionMetrics, MissionResult,
-    MissionTimings, Progress, ReplanEvent,
+    FailedReplan, FrontEnd, KeyframeRecord, LoopClosureRecord, MissionConfig, MissionMetrics,
+    MissionResult, MissionTimings, Progress, ReplanEvent, SensorLog, SensorParams,
 };
 
 /// Run a mission on `graph` in `world`, following `plan` under `strategy`.
@@ -58,9 +59,78 @@ pub fn run_mission(
 }
 
 /// [`run_mission`] with a callback after every keyframe (for progress bars).
+///
+/// With the sensor front end ([`FrontEnd::Sensor`]) the 3-D world is built here from the
+/// graph alone (no OSM features: the procedural fill furnishes the streets); use
+/// [`run_mission_sensor`] to pass a world built once from the map's features.
 pub fn run_mission_observed(
     graph: &RoadGraph,
     world: &World,
+    plan: &Route,
+    strategy: &mut dyn Strategy,
+    config: &MissionConfig,
+    seed: u64,
+    observer: &mut dyn FnMut(&Progress),
+) -> Result<MissionResult> {
+    match config.front_end.sensor() {
+        None => run_core(graph, world, None, plan, strategy, config, seed, observer),
+        Some(p) => {
+            config.validate()?;
+            let sw = SensorWorld::build(graph, world, None, p.pattern, seed)?;
+            run_core(
+                graph,
+                world,
+                Some(&sw),
+                plan,
+                strategy,
+                config,
+                seed,
+                observer,
+            )
+        }
+    }
+}
+
+/// [`run_mission_observed`] with the sensor front end's world built by the caller
+/// ([`SensorWorld::build`], shared by the missions of one map and seed). `config` must
+/// select [`FrontEnd::Sensor`] with the world's scan pattern.
+#[allow(clippy::too_many_arguments)]
+pub fn run_mission_sensor(
+    graph: &RoadGraph,
+    world: &World,
+    sensor_world: &SensorWorld,
+    plan: &Route,
+    strategy: &mut dyn Strategy,
+    config: &MissionConfig,
+    seed: u64,
+    observer: &mut dyn FnMut(&Progress),
+) -> Result<MissionResult> {
+    let pattern = config.front_end.sensor().map(|p| p.pattern);
+    if pattern != Some(sensor_world.pattern()) {
+        return Err(Error::Param(mission_data::ParamError {
+            group: "sensor",
+            name: "pattern",
+            value: format!("{pattern:?}"),
+            expected: "the sensor front end with the scan pattern of the given sensor world",
+        }));
+    }
+    run_core(
+        graph,
+        world,
+        Some(sensor_world),
+        plan,
+        strategy,
+        config,
+        seed,
+        observer,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_core(
+    graph: &RoadGraph,
+    world: &World,
+    sensor_world: Option<&SensorWorld>,
     plan: &Route,
     strategy: &mut dyn Strategy,
     config: &MissionConfig,
@@ -72,6 +142,10 @@ pub fn run_mission_observed(
     if graph.nodes.is_empty() {
         return Err(Error::EmptyGraph { what: "node" });
     }
+    let mut sensor = match (sensor_world, config.front_end.sensor()) {
+        (Some(sw), Some(p)) => Some(SensorFrontEnd::new(sw, p, seed)?),
+        _ => None,
+    };
     let mut timings = MissionTimings::default();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut robot = Robot::new(graph, plan.clone())?;
@@ -81,6 +155,8 @@ pub fn run_mission_observed(
     let loop_cov = config.loops.covariance();
     let var_per_m = config.odometry.var_per_m();
 
+    let mut places = PlaceHistory::new(graph.nodes.len(), PLACE_WINDOW_M);
+    let mut closure_cov = ClosureCovariance::new(config.front_end.sensor());
     let mut explored = vec![false; graph.edges.len()];
     if let Some(st) = robot.current_step() {
         explored[st.edge.index()] = true;
@@ -91,13 +167,18 @@ pub fn run_mission_observed(
     let t = Instant::now();
     let mut true_prev = robot.true_pose(graph, world);
     let mut detector = LoopDetector::new(&config.loops)?;
-    let _ = detector.add_and_detect(true_prev, &mut rng);
+    if sensor.is_none() {
+        let _ = detector.add_and_detect(true_prev, &mut rng);
+    }
     timings.motion_s += t.elapsed().as_secs_f64();
 
     let t = Instant::now();
     let mut slam = Slam::new(true_prev, config.prior_sigma.map(|s| s * s));
     slam.set_outlier_rejection(config.loops.outlier_rejection);
     timings.slam_s += t.elapsed().as_secs_f64();
+    if let Some(fe) = sensor.as_mut() {
+        let _ = fe.process(0, true_prev, &|j| slam.estimate(j));
+    }
 
     let t = Instant::now();
     let mut cov = slam.current_covariance();
@@ -188,9 +269,13 @@ pub fn run_mission_observed(
                 keyframes: k + 1,
                 keyframe_at_node: &keyframe_at_node,
                 odometry_var_per_m: var_per_m,
-                loop_closure_cov: loop_cov,
-                loop_radius_m: config.loops.radius_m,
-                loop_detection_probability: config.loops.detection_probability,
+                loop_closure_cov: closure_cov.current(loop_cov),
+                // Simulator knowledge only with the model front end (docs/sim.md).
+                detector: sensor.is_none().then_some(planner::DetectorModel {
+                    radius_m: config.loops.radius_m,
+                    detection_probability: config.loops.detection_probability,
+                }),
+                place_closures: places.places(),
                 keyframe_spacing_m: d,
                 slam: &slam,
             };
@@ -259,6 +344,9 @@ pub fn run_mission_observed(
         }
         let k_new = k + 1;
         for &(n, past) in &adv.crossed {
+            if keyframe_at_node[n.index()].is_some() {
+                places.revisit(n.index(), robot.travelled_m() - past);
+            }
             // The keyframe nearest to the node: this one or the previous one.
             let before = adv.moved_m - past;
             keyframe_at_node[n.index()] = Some(if past <= before { k_new } else { k });
@@ -286,20 +374,45 @@ pub fn run_mission_observed(
             let n: f64 = StandardNormal.sample(&mut rng);
             z += n * config.odometry.z_sigma_per_sqrt_m * adv.moved_m.sqrt() * mult;
         }
-        let detection = detector.add_and_detect(true_k, &mut rng);
+        let detection = if sensor.is_none() {
+            detector.add_and_detect(true_k, &mut rng)
+        } else {
+            None
+        };
         timings.motion_s += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
         let key = slam.add_odometry(meas, var);
         debug_assert_eq!(key, k_new);
+        timings.slam_s += t.elapsed().as_secs_f64();
+        // The sensor front end: scan at the true pose, recognise, verify from the estimate.
+        let detection = match sensor.as_mut() {
+            None => detection.map(|d| (d, loop_cov)),
+            Some(fe) => fe.process(k_new, true_k, &|j| slam.estimate(j)).map(|c| {
+                (
+                    crate::loops::Detection {
+                        from: c.from,
+                        to: c.to,
+                        measured: c.measured,
+                        true_distance_m: c.true_distance_m,
+                        false_positive: c.false_positive,
+                    },
+                    c.covariance,
+                )
+            }),
+        };
+        let t = Instant::now();
         let mut closure = None;
-        if let Some(det) = detection {
+        if let Some((det, cov)) = detection {
+            if sensor.is_some() {
+                closure_cov.add(&cov);
+            }
             let before = dist(slam.estimate(k_new), true_k);
             slam.add_loop_closure(
                 det.from,
                 det.to,
                 det.measured,
-                &loop_cov,
+                &cov,
                 config.loops.cauchy_scale,
             )?;
             let to = Instant::now();
@@ -319,6 +432,10 @@ pub fn run_mission_observed(
         }
         let online = slam.estimate(k_new);
         timings.slam_s += t.elapsed().as_secs_f64();
+        if let Some(c) = &closure {
+            places.closure(c.travelled_m);
+        }
+        places.expire(robot.travelled_m());
         closures.extend(closure);
 
         let t = Instant::now();
@@ -361,6 +478,7 @@ pub fn run_mission_observed(
         replans,
         failed_replans,
         explored,
+        sensor: sensor.map(SensorFrontEnd::finish),
         metrics: MissionMetrics {
             online_ape: Stats::default(),
             final_ape: Stats::default(),
@@ -395,6 +513,103 @@ pub fn run_mission_observed(
     result.metrics = compute_metrics(graph, &result)?;
     result.timings.total_s = t_start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// A revisit of a place counts as closed when a loop closure is accepted within this road
+/// distance of the arrival, metres (the same window as `gated`'s learned closure chance).
+pub const PLACE_WINDOW_M: f64 = 20.0;
+
+/// The robot's record of its revisits per road-graph node ([`planner::PlaceClosures`]).
+struct PlaceHistory {
+    places: Vec<planner::PlaceClosures>,
+    /// Revisits not yet resolved: (node, road distance at the arrival).
+    open: Vec<(usize, f64)>,
+    last_closure_m: f64,
+    window_m: f64,
+}
+
+impl PlaceHistory {
+    fn new(nodes: usize, window_m: f64) -> Self {
+        PlaceHistory {
+            places: vec![planner::PlaceClosures::default(); nodes],
+            open: Vec::new(),
+            last_closure_m: f64::NEG_INFINITY,
+            window_m,
+        }
+    }
+
+    fn places(&self) -> &[planner::PlaceClosures] {
+        &self.places
+    }
+
+    /// An arrival at the mapped node `n` at road distance `at_m`.
+    fn revisit(&mut self, n: usize, at_m: f64) {
+        self.places[n].revisits += 1;
+        if at_m - self.last_closure_m <= self.window_m {
+            self.places[n].closed += 1;
+        } else {
+            self.open.push((n, at_m));
+        }
+    }
+
+    /// A closure accepted at road distance `at_m`.
+    fn closure(&mut self, at_m: f64) {
+        self.last_closure_m = at_m;
+        let (w, places) = (self.window_m, &mut self.places);
+        self.open.retain(|&(n, a)| {
+            let hit = (at_m - a).abs() <= w;
+            if hit {
+                places[n].closed += 1;
+            }
+            !hit
+        });
+    }
+
+    /// Revisits older than the window stay unclosed.
+    fn expire(&mut self, now_m: f64) {
+        let w = self.window_m;
+        self.open.retain(|&(_, a)| now_m - a <= w);
+    }
+}
+
+/// The loop-closure covariance a strategy sees: the model's with the model front end; with
+/// the sensor front end the mean of the closures accepted so far (before any, the
+/// covariance floor), which the robot knows from its own ICP.
+struct ClosureCovariance {
+    sensor: Option<[f64; 3]>,
+    sum: [[f64; 3]; 3],
+    n: usize,
+}
+
+impl ClosureCovariance {
+    fn new(sensor: Option<&mission_data::SensorParams>) -> Self {
+        ClosureCovariance {
+            sensor: sensor.map(|p| p.covariance_floor_sigma),
+            sum: [[0.0; 3]; 3],
+            n: 0,
+        }
+    }
+
+    fn add(&mut self, c: &alc_types::Cov3) {
+        let r = c.rows();
+        for i in 0..3 {
+            for j in 0..3 {
+                self.sum[i][j] += r[i][j];
+            }
+        }
+        self.n += 1;
+    }
+
+    fn current(&self, model: alc_types::Cov3) -> alc_types::Cov3 {
+        match self.sensor {
+            None => model,
+            Some(f) if self.n == 0 => alc_types::Cov3::diag(f.map(|s| s * s)),
+            Some(_) => {
+                let n = self.n as f64;
+                alc_types::Cov3::from_rows(self.sum.map(|row| row.map(|v| v / n)))
+            }
+        }
+    }
 }
 
 fn dist(a: Pose2, b: Pose2) -> f64 {

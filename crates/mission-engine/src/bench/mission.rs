@@ -24,6 +24,15 @@ pub struct Args {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Loop-closure front end: `model` (default) or `sensor` (target then ≤ 60 s).
+    #[arg(long, value_name = "model|sensor")]
+    pub front_end: Option<String>,
+    /// Sensor front end: `hdl64` (default) or `mid360`.
+    #[arg(long)]
+    pub scan_pattern: Option<String>,
+    /// Sensor front end: `iris` (default) or `scancontext`.
+    #[arg(long)]
+    pub descriptor: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -37,6 +46,11 @@ struct Bench {
     all_total_s: Vec<f64>,
     target_total_s: f64,
     online_ape_rmse_m: f64,
+    /// CPU time (user + system, every thread) of all runs, seconds.
+    cpu_s: f64,
+    /// The sensor front end's log of the median run (without the per-keyframe records).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sensor: Option<mission_data::SensorLog>,
 }
 
 /// Run `osm-alc bench mission`.
@@ -61,10 +75,20 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
     }
     let plan = Route::from_steps(&g, full.nodes[0], steps)?;
     let world = World::new(&g, &WorldParams::default(), args.seed)?;
-    let cfg = MissionConfig::default();
+    let mut cfg = MissionConfig::default();
+    cfg.front_end = crate::mission::front_end_from(
+        &cfg.front_end,
+        args.front_end.as_deref(),
+        args.scan_pattern.as_deref(),
+        args.descriptor.as_deref(),
+        None,
+        None,
+    )?;
+    let cpu0 = super::sys::process_cpu_s();
     let mut runs = Vec::new();
     for i in 0..args.runs {
         let mut strategy = planner::make_strategy(&args.strategy)?;
+        // The sensor world is built inside each run (its time is the `world` stage).
         runs.push(run_mission(
             &g,
             &world,
@@ -74,10 +98,16 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
             args.seed + i as u64,
         )?);
     }
+    let cpu_s = super::sys::process_cpu_s() - cpu0;
     // The split of the run with the median total time (so the parts add up).
     let mut order: Vec<usize> = (0..runs.len()).collect();
     order.sort_by(|&a, &b| runs[a].timings.total_s.total_cmp(&runs[b].timings.total_s));
-    let median: MissionTimings = runs[order[order.len() / 2]].timings;
+    let median_run = &runs[order[order.len() / 2]];
+    let median: MissionTimings = median_run.timings;
+    let sensor = median_run.sensor.clone().map(|mut l| {
+        l.keyframes.clear();
+        l
+    });
     let r0 = &runs[0];
     let b = Bench {
         length_m: plan.length_m,
@@ -87,18 +117,33 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
         runs: args.runs,
         median,
         all_total_s: runs.iter().map(|r| r.timings.total_s).collect(),
-        target_total_s: 2.0,
+        target_total_s: if sensor.is_some() { 60.0 } else { 2.0 },
         online_ape_rmse_m: r0.metrics.online_ape.rmse,
+        cpu_s,
+        sensor,
     };
     out.emit(&b, || {
+        let sensor = b.sensor.as_ref().map_or(String::new(), |l| {
+            let t = &l.timings;
+            format!(
+                "\n  sensor front end ({} scans, {:.0} points each; {} candidates, {} ICP, {} accepted, {} false):\n\
+                 \x20   world + grid    {:.3} s\n\
+                 \x20   ray casting     {:.3} s\n\
+                 \x20   descriptor      {:.3} s\n\
+                 \x20   retrieval       {:.3} s\n\
+                 \x20   ICP             {:.3} s",
+                l.scans, l.mean_scan_points, l.candidates, l.verified, l.accepted,
+                l.accepted_false, t.world_s, t.ray_casting_s, t.descriptor_s, t.retrieval_s, t.icp_s
+            )
+        });
         format!(
             "mission bench: {:.0} m, {} keyframes, {} loop closures ({} optimisations), strategy `{}`, {} runs\n\
              median run: wall time  {:.3} s   (target ≤ {:.1} s)\n\
                motion          {:.3} s\n\
                SLAM            {:.3} s\n\
                covariance      {:.3} s\n\
-               strategy        {:.3} s\n\
-             all runs: {:?}",
+               strategy        {:.3} s{sensor}\n\
+             all runs: {:?}; CPU {:.1} s over all runs",
             b.length_m,
             b.keyframes,
             b.loop_closures,
@@ -111,7 +156,8 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
             b.median.slam_s,
             b.median.covariance_s,
             b.median.strategy_s,
-            b.all_total_s.iter().map(|t| format!("{t:.3}")).collect::<Vec<_>>()
+            b.all_total_s.iter().map(|t| format!("{t:.3}")).collect::<Vec<_>>(),
+            b.cpu_s
         )
     })
 }

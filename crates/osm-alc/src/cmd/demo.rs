@@ -27,6 +27,8 @@ pub struct Args {
     /// Optional JSON config `{"mission": …, "world": …}` (see docs/sim.md).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub front_end: super::front_end::FrontEndArgs,
     /// Record every mission as ROS 2 topics (prefixed `/<strategy>`) to this MCAP file.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
@@ -78,10 +80,11 @@ pub fn finish(pb: &indicatif::ProgressBar, r: &MissionResult) {
 
 /// Run `osm-alc demo`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let config = match &args.config {
+    let mut config = match &args.config {
         Some(p) => SimConfig::read(p)?,
         None => SimConfig::default(),
     };
+    config.mission.front_end = args.front_end.resolve(&config.mission.front_end)?;
     let req = DemoRequest {
         out: args.out.clone(),
         seed: args.seed,

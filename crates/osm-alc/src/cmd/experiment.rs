@@ -94,6 +94,8 @@ pub struct RunArgs {
     /// Detection probability of the loop-closure model at distance 0 (default 0.8).
     #[arg(long)]
     pub loop_detection_probability: Option<f64>,
+    #[command(flatten)]
+    pub front_end: super::front_end::FrontEndArgs,
     /// Do not write the HTML report and figures (tables only).
     #[arg(long)]
     pub no_report: bool,
@@ -233,6 +235,7 @@ fn spec_of(args: RunArgs) -> anyhow::Result<ExperimentSpec> {
         osm_offset_m: args.osm_offset_m,
         odometry_noise: args.odometry_noise,
         loop_detection_probability: args.loop_detection_probability,
+        front_end: args.front_end.resolve(&sim::mission::FrontEnd::Model)?,
         report: !args.no_report,
         out: args.out,
         resume: args.resume,

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod experiment;
+pub mod front_end;
 pub mod graph;
 pub mod guide;
 pub mod map_args;

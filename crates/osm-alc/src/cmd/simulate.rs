@@ -45,6 +45,8 @@ pub struct Args {
     /// Probability per keyframe of a false-positive loop closure (overrides the config file).
     #[arg(long)]
     pub false_positive_rate: Option<f64>,
+    #[command(flatten)]
+    pub front_end: super::front_end::FrontEndArgs,
     /// Skip the HTML report.
     #[arg(long)]
     pub no_report: bool,
@@ -94,6 +96,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     if let Some(f) = args.false_positive_rate {
         config.mission.loops.false_positive_rate = f;
     }
+    config.mission.front_end = args.front_end.resolve(&config.mission.front_end)?;
     let plan = match args.plan {
         Plan::Cpp => PlanKind::Cpp,
         Plan::Search => PlanKind::Search,

@@ -84,7 +84,8 @@ pub enum ClosureChance {
         window_m: f64,
     },
     /// From the mission's loop-closure detector parameters
-    /// ([`predict::passage_detection_probability`]).
+    /// ([`predict::passage_detection_probability`]); with the sensor front end, which gives
+    /// no such parameters, from the robot's revisits ([`predict::passage_closure_chance`]).
     DetectorModel,
 }
 
@@ -290,11 +291,9 @@ impl GatedAlc {
                 prior_weight,
                 ..
             } => self.history.chance(prior_mean, prior_weight),
-            ClosureChance::DetectorModel => predict::passage_detection_probability(
-                state.loop_radius_m,
-                state.loop_detection_probability,
-                state.keyframe_spacing_m,
-            ),
+            // Without a detector model (the sensor front end) this is the learned chance of
+            // the robot's own revisits.
+            ClosureChance::DetectorModel => predict::passage_closure_chance(state),
         }
     }
 

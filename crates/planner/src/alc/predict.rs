@@ -203,6 +203,30 @@ pub fn passage_detection_probability(radius_m: f64, p0: f64, spacing_m: f64) -> 
     (1.0 - miss).clamp(0.0, 1.0)
 }
 
+/// The chance that driving through a mapped place closes a loop, as a strategy may know it:
+/// from the simulator's detector model when the mission gives one (the model front end,
+/// [`passage_detection_probability`]), else learned from the robot's own revisits
+/// ([`crate::PlaceClosures::pooled_chance`] with a prior of one half worth two revisits).
+pub fn passage_closure_chance(state: &crate::MissionState<'_>) -> f64 {
+    match state.detector {
+        Some(m) => passage_detection_probability(
+            m.radius_m,
+            m.detection_probability,
+            state.keyframe_spacing_m,
+        ),
+        None => crate::PlaceClosures::pooled_chance(
+            state.place_closures,
+            LEARNED_PRIOR_MEAN,
+            LEARNED_PRIOR_WEIGHT,
+        ),
+    }
+}
+
+/// Prior mean of the learned closure chance ([`passage_closure_chance`]).
+pub const LEARNED_PRIOR_MEAN: f64 = 0.5;
+/// Prior weight of the learned closure chance, in revisits.
+pub const LEARNED_PRIOR_WEIGHT: f64 = 2.0;
+
 /// The expected second moment of the pose error after a closure that happens with
 /// probability `p_detect` (prior `prior`, posterior `posterior`): `p·posterior + (1 − p)·prior`.
 /// Exact for the mixture's second moment (both branches are zero-mean), so the expected

@@ -310,11 +310,7 @@ impl<'s, 'a> Ctx<'s, 'a> {
             cov_now: predict::body_to_world(cov_body, yaw_now),
             current_key: state.keyframes.saturating_sub(1),
             r_world: Matrix3::from_diagonal(&nalgebra::Vector3::new(lc_pos, lc_pos, lc[(2, 2)])),
-            p_detect: predict::passage_detection_probability(
-                state.loop_radius_m,
-                state.loop_detection_probability,
-                state.keyframe_spacing_m,
-            ),
+            p_detect: predict::passage_closure_chance(state),
             to_next: (Vector2::new(next.x_m, next.y_m) - p_now).norm(),
         }
     }

@@ -207,8 +207,11 @@ impl Fixture {
             keyframe_at_node: &self.keyframe_at_node,
             odometry_var_per_m: [self.slam.q, self.slam.q, self.slam.v],
             loop_closure_cov: alc_types::Cov3::diag([0.01, 0.01, 1e-4]),
-            loop_radius_m: 10.0,
-            loop_detection_probability: 0.8,
+            detector: Some(planner::DetectorModel {
+                radius_m: 10.0,
+                detection_probability: 0.8,
+            }),
+            place_closures: &[],
             keyframe_spacing_m: 1.0,
             slam: &self.slam,
         }
