@@ -417,6 +417,10 @@ impl MissionConfig {
 /// The loop-closure front end of a mission.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "one value per mission configuration, never in a hot collection"
+)]
 pub enum FrontEnd {
     /// The detection-probability model of `sim::loops` ([`LoopClosureParams`]).
     #[default]

@@ -591,10 +591,9 @@ impl ClosureCovariance {
     }
 
     fn add(&mut self, c: &alc_types::Cov3) {
-        let r = c.rows();
-        for i in 0..3 {
-            for j in 0..3 {
-                self.sum[i][j] += r[i][j];
+        for (sum, row) in self.sum.iter_mut().zip(c.rows()) {
+            for (s, v) in sum.iter_mut().zip(row) {
+                *s += v;
             }
         }
         self.n += 1;

@@ -214,7 +214,7 @@ impl<'w> SensorFrontEnd<'w> {
     ) -> Option<SensorClosure> {
         debug_assert_eq!(k, self.true_poses.len());
         self.true_poses.push(truth);
-        if !k.is_multiple_of(self.p.every_keyframes) {
+        if k % self.p.every_keyframes != 0 {
             return None;
         }
         let tm = &mut self.log.timings;
