@@ -13,6 +13,7 @@
 //! * [`mission`]: one mapping mission with its files and report.
 //! * [`strategies`]: re-planning strategies by name with their tuning.
 //! * [`experiment`]: map × strategy × seed runs, [`stats`] and the Table 2 writers in [`table2`].
+//! * [`predictive`]: predictive validity of the planner's objective (Spearman ρ against simulation).
 //! * [`table1`]: the paper's Table 1 (random vs local circuit search).
 //! * [`graph`] and [`route`]: building and describing a road graph; its Chinese Postman tour.
 //! * [`output`]: atomic file writes and route export through [`arcroute::io`].
@@ -37,6 +38,7 @@ pub mod mission;
 pub mod output;
 pub mod pgo;
 pub mod plan;
+pub mod predictive;
 pub mod route;
 pub mod start;
 pub mod stats;

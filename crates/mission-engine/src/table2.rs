@@ -109,7 +109,7 @@ const CSS: &str =
     "body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;font-size:13px}\
 td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee}\
 td:first-child,td:nth-child(2){text-align:left}.row{display:flex;flex-wrap:wrap;gap:8px}\
-.row figure{margin:0;flex:1 1 30%;min-width:320px}.row svg{width:100%;height:auto}";
+.row figure{margin:0;flex:1 1 30%;min-width:320px}.row svg,.row img{width:100%;height:auto}";
 
 const HEADERS: [&str; 14] = [
     "map",
@@ -138,7 +138,8 @@ fn figures_html(figs: &[report::plots::Figure]) -> Markup {
     }
 }
 
-/// The HTML report: Table 2, then per map the plots of seed 1 side by side.
+/// The HTML report: Table 2, then per map the plots of seed 1 side by side, then the
+/// per-mission drill-down of every map × seed ([`report::drilldown`]).
 pub fn write_report(
     out: &mut OutDir,
     maps: &[Map],
@@ -178,6 +179,21 @@ pub fn write_report(
             (figures_html(&curves))
             (figures_html(&routes))
         });
+    }
+    // Every mission (map × seed), collapsed, its plots loaded on opening (report::drilldown).
+    let seeds = missions.len() / (maps.len() * strategies).max(1);
+    let groups: Vec<report::drilldown::Group<'_>> = (0..maps.len())
+        .flat_map(|m| {
+            (1..=seeds as u64).map(move |seed| report::drilldown::Group {
+                map: maps[m].label.clone(),
+                seed,
+                missions: (0..strategies).map(|k| missions.get(m, seed, k)).collect(),
+            })
+        })
+        .collect();
+    let drill = report::drilldown::render(&groups, "figures/drill/")?;
+    for f in &drill.files {
+        put(out, &f.name, &f.bytes)?;
     }
     let page = html! {
         (DOCTYPE)
@@ -223,6 +239,7 @@ pub fn write_report(
                     }
                 }
                 @for sec in sections { (sec) }
+                (drill.html)
             }
         }
     };

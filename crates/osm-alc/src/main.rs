@@ -61,6 +61,11 @@ enum Command {
         after_help = "Example:\n  osm-alc experiment a.osm b.osm --strategies none,paper,resistance --seeds 20 --out exp/"
     )]
     Experiment(cmd::experiment::Args),
+    /// Predictive validity of the planner's objective: Spearman ρ of Eq. 5 against simulated uncertainty and APE.
+    #[command(
+        after_help = "Example:\n  osm-alc predictive a.osm b.osm@W,S,E,N --circuits 50 --seeds 10 --out pred/"
+    )]
+    Predictive(cmd::predictive::Args),
     /// The main job on the built-in synthetic city: plan, map with and without active loop closure, report.
     #[command(after_help = "Example:\n  osm-alc demo --out osm-alc-demo")]
     Demo(cmd::demo::Args),
@@ -111,6 +116,7 @@ fn main() -> ExitCode {
         Command::Pgo(a) => cmd::pgo::run(a, out),
         Command::Simulate(a) => cmd::simulate::run(a, out),
         Command::Experiment(a) => cmd::experiment::run(a, out),
+        Command::Predictive(a) => cmd::predictive::run(a, out),
         Command::Demo(a) => cmd::demo::run(a, out),
         Command::Eval(a) => cmd::eval::run(a, out),
         Command::Terrain(a) => cmd::terrain::run(a, out),

@@ -14,6 +14,7 @@
 //! - [`circuit`]: the fast exact scorer for many circuits over the same edge multiset (the
 //!   *place-contraction identity*), with incremental re-scoring for local search.
 //! - [`counts`]: the paper's Algorithm 1 (edge-optimisation counts).
+//! - [`online`]: the online uncertainty a route's pose graph predicts along the way.
 //! - [`reweight`]: the paper's Eq. 6 edge re-weighting Ω, in its finite reading.
 //!
 //! Everything is written here rather than taken from a crate because no crate offers
@@ -24,6 +25,7 @@
 pub mod circuit;
 pub mod counts;
 pub mod laplacian;
+pub mod online;
 pub mod reweight;
 pub mod route_graph;
 

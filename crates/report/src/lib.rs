@@ -15,6 +15,7 @@
 //! simulator that produced them.
 #![warn(missing_docs)]
 
+pub mod drilldown;
 pub mod plots;
 pub mod table;
 

@@ -2,11 +2,16 @@
 //!
 //! * [`uncertainty_vs_distance`]: D-opt of the current pose against road distance (paper Fig. 5).
 //! * [`ape_vs_distance`]: online and final position error against road distance.
+//! * [`scatter`]: scatter panels of paired figures (a prediction against an outcome).
+//! * [`drill`]: light SVG plots for an experiment's per-mission drill-down.
 //! * [`route_map`]: the driven route on the map coloured by visiting order, loop closures
 //!   marked, hard terrain shaded (paper Fig. 4c).
 //!
 //! PNG text uses DejaVu Sans embedded in the binary (registered with plotters' `ab_glyph`
 //! backend), so rendering needs no system font.
+
+pub mod drill;
+pub mod scatter;
 
 use crate::{Error, Result};
 use mission_data::MissionResult;

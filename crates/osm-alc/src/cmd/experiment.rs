@@ -2,10 +2,8 @@
 //! confidence intervals, and an HTML report (`mission_engine::experiment`).
 
 use super::Output;
-use indicatif::{ProgressBar, ProgressStyle};
 use mission_engine::experiment::ExperimentSpec;
 use mission_engine::strategies::Tuning;
-use mission_engine::{Components, MapOptions, MapSpec};
 use std::path::PathBuf;
 
 /// Arguments of `osm-alc experiment`: a run (or a shard of one), or `merge`.
@@ -164,17 +162,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         });
     }
     let total = spec.maps.len() as u64 * spec.seeds * spec.strategy_list()?.len() as u64;
-    let pb = ProgressBar::new(total);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} missions ({eta} left)",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    if out.json {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = super::missions_bar(total, out.json);
     // The first Ctrl-C stops starting missions and writes the partial table; a second one
     // ends the process at once (the finished missions are stored either way).
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -203,20 +191,15 @@ fn report(o: &mission_engine::experiment::Outcome, out: Output) -> anyhow::Resul
 }
 
 fn spec_of(args: RunArgs) -> anyhow::Result<ExperimentSpec> {
+    let (maps, map_options) = super::multi_map(
+        &args.maps,
+        args.profile,
+        args.consolidate,
+        args.prune_dead_ends,
+    )?;
     Ok(ExperimentSpec {
-        maps: args
-            .maps
-            .iter()
-            .map(|s| s.parse())
-            .collect::<Result<Vec<MapSpec>, _>>()?,
-        map_options: MapOptions {
-            profile: args.profile,
-            consolidate_m: args.consolidate,
-            densify_m: None,
-            components: Components::Largest,
-            prune_dead_ends: args.prune_dead_ends,
-            osmnx_lengths: false,
-        },
+        maps,
+        map_options,
         strategies: args.strategies,
         seeds: args.seeds,
         plan_attempts: args.plan_attempts,

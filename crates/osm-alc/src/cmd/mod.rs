@@ -11,6 +11,7 @@ pub mod map_args;
 pub mod node;
 pub mod pgo;
 pub mod plan;
+pub mod predictive;
 pub mod route;
 pub mod simulate;
 pub mod terrain;
@@ -60,6 +61,43 @@ pub fn start_node(start: &str, near: Option<&str>) -> mission_engine::Result<Sta
         Some(n) => StartNode::near(n),
         None => start.parse(),
     }
+}
+
+/// A progress bar over `total` missions (hidden with `--json`), shared by `experiment` and
+/// `predictive`.
+pub fn missions_bar(total: u64, json: bool) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(total);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} missions ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    if json {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    pb
+}
+
+/// The map arguments of a multi-map command (`experiment`, `predictive`): the specs, and the
+/// build options (largest component, no densification).
+pub fn multi_map(
+    maps: &[String],
+    profile: String,
+    consolidate_m: Option<f64>,
+    prune_dead_ends: bool,
+) -> mission_engine::Result<(Vec<mission_engine::MapSpec>, mission_engine::MapOptions)> {
+    let specs = maps.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
+    let options = mission_engine::MapOptions {
+        profile,
+        consolidate_m,
+        densify_m: None,
+        components: mission_engine::Components::Largest,
+        prune_dead_ends,
+        osmnx_lengths: false,
+    };
+    Ok((specs, options))
 }
 
 /// Exit code of an error: 2 bad input, 3 numerical failure, 1 anything else
