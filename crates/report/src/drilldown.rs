@@ -147,7 +147,7 @@ mod tests {
         }))
         .unwrap();
         for i in 0..1000 {
-            let mut k = proto.clone();
+            let mut k = proto;
             k.travelled_m = i as f64;
             k.online_error_m = if i == 537 { 9.0 } else { (i % 10) as f64 * 0.1 };
             ks.push(k);
