@@ -192,21 +192,27 @@ impl alc_types::Classify for Error {
 /// Result with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// Test fixture shared by the unit tests: a triangle 0–1–2 with edge lengths 1, 2 and 3 m.
+#[cfg(test)]
+pub(crate) fn test_triangle() -> MultiGraph {
+    MultiGraph::from_edges(
+        3,
+        &[
+            (NodeIx(0), NodeIx(1), 1.0),
+            (NodeIx(1), NodeIx(2), 2.0),
+            (NodeIx(2), NodeIx(0), 3.0),
+        ],
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use alc_types::{Classify, ErrorClass};
 
     fn tri() -> MultiGraph {
-        MultiGraph::from_edges(
-            3,
-            &[
-                (NodeIx(0), NodeIx(1), 1.0),
-                (NodeIx(1), NodeIx(2), 2.0),
-                (NodeIx(2), NodeIx(0), 3.0),
-            ],
-        )
-        .unwrap()
+        test_triangle()
     }
 
     #[test]

@@ -371,15 +371,7 @@ mod tests {
     use crate::MultiGraph;
 
     fn tri() -> MultiGraph {
-        MultiGraph::from_edges(
-            3,
-            &[
-                (NodeIx(0), NodeIx(1), 1.0),
-                (NodeIx(1), NodeIx(2), 2.0),
-                (NodeIx(2), NodeIx(0), 3.0),
-            ],
-        )
-        .unwrap()
+        crate::test_triangle()
     }
 
     #[test]

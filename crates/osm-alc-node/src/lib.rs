@@ -4,10 +4,10 @@
 //! * [`params`]: parameters from YAML/TOML, topic remapping.
 //! * [`engine`]: the logic — keyframes from `/odom`, our pose graph with loop closures, the
 //!   plan follower and the strategy — deterministic and free of middleware.
-//! * [`run`]: the engine on Zenoh (subscriptions, publishers, a worker thread, recording).
+//! * `run` (feature `zenoh`): the engine on Zenoh (subscriptions, publishers, a worker thread, recording).
 //! * [`topics`]: road graph, routes and poses as ROS messages.
 //! * [`record`]: a simulated mission as an MCAP recording (for `simulate --record`).
-//! * [`robot`]: the simulator as the robot, talking to a node through the middleware.
+//! * `robot` (feature `zenoh`): the simulator as the robot, talking to a node through the middleware.
 #![warn(missing_docs)]
 
 #[cfg(feature = "cli")]
@@ -15,7 +15,9 @@ pub mod cli;
 pub mod engine;
 pub mod params;
 pub mod record;
+#[cfg(feature = "zenoh")]
 pub mod robot;
+#[cfg(feature = "zenoh")]
 pub mod run;
 pub mod topics;
 

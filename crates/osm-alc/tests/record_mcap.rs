@@ -14,22 +14,10 @@ use std::process::Command;
 const MAP: &str = "synthetic:3:25";
 
 fn python() -> Option<String> {
-    let py = std::env::var("OSM_ALC_PYTHON").ok();
-    let ok = py.as_ref().is_some_and(|p| {
-        Command::new(p)
-            .args(["-c", "import mcap, mcap_ros2, rosbags"])
-            .status()
-            .is_ok_and(|s| s.success())
-    });
-    if ok {
-        return py;
-    }
-    assert!(
-        !testdata::required(),
-        "OSM_ALC_REQUIRE_DATA=1 but $OSM_ALC_PYTHON ({py:?}) lacks mcap/mcap_ros2/rosbags"
-    );
-    println!("SKIPPED: $OSM_ALC_PYTHON with mcap, mcap-ros2-support and rosbags not available");
-    None
+    testdata::python_with(
+        "mcap, mcap_ros2, rosbags",
+        "mcap, mcap-ros2-support and rosbags",
+    )
 }
 
 fn summary(py: &str, file: &Path) -> Value {

@@ -14,25 +14,10 @@ const MAP: &str = "osm/planet_10.068_48.135_10.071_48.137.osm";
 const ATTEMPTS: &str = "2000";
 
 fn python() -> Option<String> {
-    let py = std::env::var("OSM_ALC_PYTHON").ok();
-    let ok = py.as_ref().is_some_and(|p| {
-        Command::new(p)
-            .args([
-                "-c",
-                "import zenoh, zenoh.ext, rosbags, numpy, mcap, mcap_ros2",
-            ])
-            .status()
-            .is_ok_and(|s| s.success())
-    });
-    if ok {
-        return py;
-    }
-    assert!(
-        !testdata::required(),
-        "OSM_ALC_REQUIRE_DATA=1 but $OSM_ALC_PYTHON ({py:?}) lacks eclipse-zenoh/rosbags"
-    );
-    println!("SKIPPED: $OSM_ALC_PYTHON with eclipse-zenoh and rosbags not available");
-    None
+    testdata::python_with(
+        "zenoh, zenoh.ext, rosbags, numpy, mcap, mcap_ros2",
+        "eclipse-zenoh, rosbags, numpy, mcap and mcap-ros2-support",
+    )
 }
 
 fn free_port() -> u16 {

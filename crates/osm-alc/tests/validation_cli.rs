@@ -152,3 +152,31 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     }
     assert_eq!(std::fs::read(&g).unwrap(), before);
 }
+
+/// A binary built without the `ros2` feature names the feature instead of failing obscurely
+/// (exit 1: not bad input, a missing part of this build).
+#[cfg(not(feature = "ros2"))]
+#[test]
+fn ros2_commands_without_the_feature_name_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["node", "synthetic:3:25", "--strategy", "paper"],
+        vec![
+            "simulate",
+            "synthetic:3:25",
+            "--via-zenoh",
+            "tcp/127.0.0.1:7447",
+        ],
+    ] {
+        let o = bin()
+            .args(&args)
+            .arg("--out")
+            .arg(dir.path().join("run"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("--features ros2"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

@@ -10,23 +10,10 @@ use std::collections::BTreeMap;
 use std::process::Command;
 
 fn python() -> Option<String> {
-    let required = std::env::var("OSM_ALC_REQUIRE_DATA").is_ok_and(|v| v == "1");
-    let py = std::env::var("OSM_ALC_PYTHON").ok();
-    let ok = py.as_ref().is_some_and(|p| {
-        Command::new(p)
-            .args(["-c", "import mcap, mcap_ros2, rosbags"])
-            .status()
-            .is_ok_and(|s| s.success())
-    });
-    if ok {
-        return py;
-    }
-    assert!(
-        !required,
-        "OSM_ALC_REQUIRE_DATA=1 but $OSM_ALC_PYTHON ({py:?}) has no mcap/mcap_ros2/rosbags"
-    );
-    println!("SKIPPED: $OSM_ALC_PYTHON with mcap, mcap-ros2-support and rosbags not available");
-    None
+    testdata::python_with(
+        "mcap, mcap_ros2, rosbags",
+        "mcap, mcap-ros2-support and rosbags",
+    )
 }
 
 fn header(t: f64, frame: &str) -> Header {

@@ -77,3 +77,26 @@ macro_rules! require_data {
         }
     };
 }
+
+/// The Python interpreter named by `$OSM_ALC_PYTHON` if it can `import` every module of
+/// `modules` (e.g. `"mcap, mcap_ros2, rosbags"`); `packages` names them for the notice.
+/// Without it the test prints SKIPPED and gets `None`, or fails when [`required`] is set
+/// (`.ci/run` provides the interpreter from its pinned venv).
+pub fn python_with(modules: &str, packages: &str) -> Option<String> {
+    let py = std::env::var("OSM_ALC_PYTHON").ok();
+    let ok = py.as_ref().is_some_and(|p| {
+        std::process::Command::new(p)
+            .args(["-c", &format!("import {modules}")])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    if ok {
+        return py;
+    }
+    assert!(
+        !required(),
+        "{REQUIRE_VAR}=1 but $OSM_ALC_PYTHON ({py:?}) lacks {packages}"
+    );
+    println!("SKIPPED: $OSM_ALC_PYTHON with {packages} not available");
+    None
+}

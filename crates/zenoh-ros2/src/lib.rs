@@ -16,13 +16,20 @@
 pub mod attachment;
 pub mod names;
 
+#[cfg(feature = "session")]
 use attachment::Attachment;
+#[cfg(feature = "session")]
 use names::{Durability, Entity, EntityKind, Qos};
+#[cfg(feature = "session")]
 use ros2_msgs::{typedesc, Message};
+#[cfg(feature = "session")]
 use std::marker::PhantomData;
 use std::path::PathBuf;
+#[cfg(feature = "session")]
 use std::sync::atomic::{AtomicI64, AtomicU32, Ordering};
+#[cfg(feature = "session")]
 use std::sync::Arc;
+#[cfg(feature = "session")]
 use zenoh::Wait;
 
 /// Errors of this crate.
@@ -74,6 +81,7 @@ pub enum Error {
 /// Result with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+#[cfg(feature = "session")]
 fn zerr(what: impl Into<String>) -> impl FnOnce(zenoh::Error) -> Error {
     let what = what.into();
     move |source| Error::Zenoh { what, source }
@@ -114,6 +122,7 @@ impl Default for Connection {
     }
 }
 
+#[cfg(feature = "session")]
 impl Connection {
     /// The Zenoh configuration: multicast scouting off; listen only where asked.
     pub fn zenoh_config(&self) -> Result<zenoh::Config> {
@@ -154,6 +163,7 @@ impl Connection {
     }
 }
 
+#[cfg(feature = "session")]
 /// Open a bare Zenoh session (no ROS entity): a router or peer for tests and for the
 /// simulator, or a client for tools.
 pub fn open_session(conn: &Connection) -> Result<zenoh::Session> {
@@ -173,6 +183,7 @@ pub struct NodeName {
     pub name: String,
 }
 
+#[cfg(feature = "session")]
 /// A received sample, checked against the expected type.
 #[derive(Debug, Clone)]
 pub struct RawSample {
@@ -188,6 +199,7 @@ pub struct RawSample {
     pub attachment: Option<Attachment>,
 }
 
+#[cfg(feature = "session")]
 impl RawSample {
     /// Whether the key expression names type `T` with its hash.
     pub fn is<T: Message>(&self) -> bool {
@@ -196,6 +208,7 @@ impl RawSample {
     }
 }
 
+#[cfg(feature = "session")]
 /// One ROS 2 node on one Zenoh session.
 pub struct RosNode {
     session: zenoh::Session,
@@ -205,6 +218,7 @@ pub struct RosNode {
     _token: zenoh::liveliness::LivelinessToken,
 }
 
+#[cfg(feature = "session")]
 impl std::fmt::Debug for RosNode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RosNode")
@@ -214,11 +228,13 @@ impl std::fmt::Debug for RosNode {
     }
 }
 
+#[cfg(feature = "session")]
 enum Inner {
     Plain(zenoh::pubsub::Publisher<'static>),
     Advanced(zenoh_ext::AdvancedPublisher<'static>),
 }
 
+#[cfg(feature = "session")]
 /// A typed publisher.
 pub struct Publisher<M> {
     inner: Inner,
@@ -229,6 +245,7 @@ pub struct Publisher<M> {
     _m: PhantomData<fn(&M)>,
 }
 
+#[cfg(feature = "session")]
 impl<M> std::fmt::Debug for Publisher<M> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Publisher")
@@ -238,24 +255,28 @@ impl<M> std::fmt::Debug for Publisher<M> {
 }
 
 // Held only: dropping the subscriber undeclares it.
+#[cfg(feature = "session")]
 #[allow(dead_code)]
 enum SubInner {
     Plain(zenoh::pubsub::Subscriber<()>),
     Advanced(zenoh_ext::AdvancedSubscriber<()>),
 }
 
+#[cfg(feature = "session")]
 /// A subscription; dropping it undeclares it.
 pub struct Subscription {
     _sub: SubInner,
     _token: zenoh::liveliness::LivelinessToken,
 }
 
+#[cfg(feature = "session")]
 impl std::fmt::Debug for Subscription {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Subscription").finish_non_exhaustive()
     }
 }
 
+#[cfg(feature = "session")]
 fn now_ns() -> i64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -263,6 +284,7 @@ fn now_ns() -> i64 {
         .unwrap_or(0)
 }
 
+#[cfg(feature = "session")]
 impl RosNode {
     /// Open the session and declare the node.
     pub fn open(conn: &Connection, name: NodeName) -> Result<Self> {
@@ -441,6 +463,7 @@ impl RosNode {
     }
 }
 
+#[cfg(feature = "session")]
 impl<M: Message> Publisher<M> {
     /// Publish a message.
     pub fn publish(&self, msg: &M) -> Result<()> {
@@ -469,5 +492,6 @@ impl<M: Message> Publisher<M> {
     }
 }
 
+#[cfg(feature = "session")]
 /// Shared handle type for publishers used from several threads.
 pub type SharedPublisher<M> = Arc<Publisher<M>>;

@@ -98,6 +98,11 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         Plan::Cpp => PlanKind::Cpp,
         Plan::Search => PlanKind::Search,
     };
+    #[cfg(not(feature = "ros2"))]
+    if args.via_zenoh.is_some() {
+        return Err(super::node::not_built("simulate --via-zenoh"));
+    }
+    #[cfg(feature = "ros2")]
     if let Some(endpoint) = &args.via_zenoh {
         let v = osm_alc_node::cli::ViaZenoh {
             map: args.map.input(components(args.all_components))?,
