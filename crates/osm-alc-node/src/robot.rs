@@ -1,7 +1,7 @@
 //! The simulator as the robot (`osm-alc simulate --via-zenoh`): world, robot, odometry and
-//! loop-closure detection run here, exactly as in [`sim::mission::run_mission`] (the same
-//! random draws in the same order), and every decision comes from a running `osm-alc node`
-//! through its topics only.
+//! loop-closure detection run here, exactly as in [`sim::mission::run_mission`] (both draw
+//! from [`sim::robot::Sensors`], so the same seed gives the same measurements), and every
+//! decision comes from a running `osm-alc node` through its topics only.
 //!
 //! Per keyframe `k` (stamp = mission time, `travelled_m / speed_mps`):
 //! 1. publish the loop closure detected at `k` (if any) on the loop-closure topic, then the
@@ -22,15 +22,11 @@ use crate::params::Topics;
 use crate::{topics, Error, Result};
 use alc_types::Pose2;
 use arcroute::Route;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use roadgraph::RoadGraph;
 use ros2_msgs::*;
 use serde::Serialize;
-use sim::loops::LoopDetector;
 use sim::mission::MissionConfig;
-use sim::robot::Robot;
+use sim::robot::{Robot, Sensors};
 use sim::world::World;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
@@ -270,14 +266,12 @@ pub fn run_robot(
         )?;
     }
 
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut robot = Robot::new(graph, plan.clone())?;
     let d = config.keyframe_spacing_m;
     let travel_cap = config.max_travel_factor * plan.length_m + 500.0;
     let loop_cov = config.loops.covariance();
-    let mut true_prev = robot.true_pose(graph, world);
-    let mut detector = LoopDetector::new(&config.loops)?;
-    let _ = detector.add_and_detect(true_prev, &mut rng);
+    let mut sensors = Sensors::new(&robot, graph, world, config, seed)?;
+    let mut true_prev = sensors.true_pose();
     let mut odom = true_prev;
     let mut var = [0.0; 3];
     let mut stamps: Vec<u64> = vec![0];
@@ -368,24 +362,11 @@ pub fn run_robot(
         if adv.moved_m <= 1e-9 {
             break;
         }
-        let true_k = robot.true_pose(graph, world);
-        let mult = robot
-            .edge()
-            .map(|e| world.noise_multiplier(e, true_k.position()))
-            .unwrap_or(1.0);
-        let (meas, v) = sim::robot::measure_odometry(
-            &config.odometry,
-            true_prev.between(&true_k),
-            adv.moved_m,
-            mult,
-            &mut rng,
-        );
-        if config.odometry.z_sigma_per_sqrt_m > 0.0 {
-            let _: f64 = StandardNormal.sample(&mut rng);
-        }
-        detection = detector.add_and_detect(true_k, &mut rng);
-        odom = odom.compose(&meas);
-        var = [0, 1, 2].map(|i| var[i] + v[i]);
+        let sensed = sensors.keyframe(&robot, graph, world, config, adv.moved_m);
+        let true_k = sensed.true_pose;
+        detection = sensed.detection;
+        odom = odom.compose(&sensed.odometry);
+        var = [0, 1, 2].map(|i| var[i] + sensed.odometry_var[i]);
         stamps.push(stamp_ns(
             robot.travelled_m(),
             config.speed_mps,

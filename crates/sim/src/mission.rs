@@ -20,17 +20,13 @@
 //!
 //! Everything random comes from the `seed` argument; the same inputs give the same result.
 
-use crate::loops::LoopDetector;
-use crate::robot::Robot;
+use crate::robot::{KeyframeSensing, Robot, Sensors};
 use crate::slam::{uncertainty, Slam};
 use crate::world::World;
 use crate::{Error, Result};
 use alc_types::{KeyframeId, Pose2};
 use arcroute::Route;
 use planner::{Decision, MissionState, Strategy};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use roadgraph::RoadGraph;
 use std::time::Instant;
 use trajeval::{self as metrics, Align, Stats};
@@ -73,7 +69,6 @@ pub fn run_mission_observed(
         return Err(Error::EmptyGraph { what: "node" });
     }
     let mut timings = MissionTimings::default();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut robot = Robot::new(graph, plan.clone())?;
     let end_node = *plan.nodes.last().expect("checked by Robot::new");
     let d = config.keyframe_spacing_m;
@@ -89,9 +84,8 @@ pub fn run_mission_observed(
     keyframe_at_node[plan.nodes[0].index()] = Some(0);
 
     let t = Instant::now();
-    let mut true_prev = robot.true_pose(graph, world);
-    let mut detector = LoopDetector::new(&config.loops)?;
-    let _ = detector.add_and_detect(true_prev, &mut rng);
+    let mut sensors = Sensors::new(&robot, graph, world, config, seed)?;
+    let true_prev = sensors.true_pose();
     timings.motion_s += t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -126,7 +120,6 @@ pub fn run_mission_observed(
     let mut failed_replans: Vec<FailedReplan> = Vec::new();
     let (mut decide_calls, mut decide_total, mut decide_max) = (0usize, 0.0f64, 0.0f64);
     let mut truncated = false;
-    let mut z = 0.0f64;
 
     // Cached traversed / remaining routes, rebuilt when the step or the plan changes.
     let mut cache_key = (usize::MAX, usize::MAX);
@@ -270,23 +263,15 @@ pub fn run_mission_observed(
         for st in plan_now.steps.iter().take(last + 1).skip(step_before) {
             explored[st.edge.index()] = true;
         }
-        let true_k = robot.true_pose(graph, world);
-        let edge = robot.edge();
-        let mult = edge
-            .map(|e| world.noise_multiplier(e, true_k.position()))
-            .unwrap_or(1.0);
-        let (meas, var) = crate::robot::measure_odometry(
-            &config.odometry,
-            true_prev.between(&true_k),
-            adv.moved_m,
-            mult,
-            &mut rng,
-        );
-        if config.odometry.z_sigma_per_sqrt_m > 0.0 {
-            let n: f64 = StandardNormal.sample(&mut rng);
-            z += n * config.odometry.z_sigma_per_sqrt_m * adv.moved_m.sqrt() * mult;
-        }
-        let detection = detector.add_and_detect(true_k, &mut rng);
+        let KeyframeSensing {
+            true_pose: true_k,
+            edge,
+            terrain_multiplier: mult,
+            odometry: meas,
+            odometry_var: var,
+            z_m: z,
+            detection,
+        } = sensors.keyframe(&robot, graph, world, config, adv.moved_m);
         timings.motion_s += t.elapsed().as_secs_f64();
 
         let t = Instant::now();
@@ -341,7 +326,6 @@ pub fn run_mission_observed(
             edge,
             z_m: z,
         });
-        true_prev = true_k;
     }
 
     let final_poses = slam.estimates();

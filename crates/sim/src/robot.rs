@@ -7,11 +7,14 @@
 //! distance driven (per-metre variances in x, y and yaw, scaled by the square of the terrain
 //! multiplier), plus a small systematic heading bias the SLAM back end does not know about.
 
+use crate::loops::{Detection, LoopDetector};
 use crate::world::World;
 use crate::{Error, Result, RouteProblem};
 use alc_types::Pose2;
 use arcroute::{NodeIx, Route, Step};
-use rand::Rng;
+use mission_data::MissionConfig;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use roadgraph::{EdgeIx, RoadGraph};
 
@@ -43,6 +46,104 @@ pub fn measure_odometry<R: Rng + ?Sized>(
     };
     let cov = [0, 1, 2].map(|i| var[i] * d * told * told);
     (Pose2::from_array(meas), cov)
+}
+
+/// The robot's sensors in a mission: every random draw of a mission (odometry noise, height
+/// noise, loop-closure detection) from one seeded generator, always in the same order, so
+/// that every mission loop that drives the same robot (the in-process [`crate::mission`] and
+/// `osm-alc simulate --via-zenoh`) sees the same measurements for the same seed.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    rng: ChaCha8Rng,
+    detector: LoopDetector,
+    true_prev: Pose2,
+    z_m: f64,
+}
+
+/// What the sensors give for a new keyframe ([`Sensors::keyframe`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeyframeSensing {
+    /// The true pose of the new keyframe.
+    pub true_pose: Pose2,
+    /// The edge under the robot.
+    pub edge: Option<EdgeIx>,
+    /// The terrain's odometry-noise multiplier there.
+    pub terrain_multiplier: f64,
+    /// The measured odometry increment from the previous keyframe (its frame).
+    pub odometry: Pose2,
+    /// The variances the back end is told for it (x, y, yaw; m², m², rad²).
+    pub odometry_var: [f64; 3],
+    /// The dead-reckoned height, metres (0 without height noise).
+    pub z_m: f64,
+    /// The loop closure detected at the new keyframe, if any.
+    pub detection: Option<Detection>,
+}
+
+impl Sensors {
+    /// The sensors of a robot standing at its start (keyframe 0, registered with the
+    /// loop-closure detector), with the generator seeded by `seed`.
+    pub fn new(
+        robot: &Robot,
+        graph: &RoadGraph,
+        world: &World,
+        config: &MissionConfig,
+        seed: u64,
+    ) -> Result<Self> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let true_prev = robot.true_pose(graph, world);
+        let mut detector = LoopDetector::new(&config.loops)?;
+        let _ = detector.add_and_detect(true_prev, &mut rng);
+        Ok(Self {
+            rng,
+            detector,
+            true_prev,
+            z_m: 0.0,
+        })
+    }
+
+    /// The true pose of the latest keyframe.
+    pub fn true_pose(&self) -> Pose2 {
+        self.true_prev
+    }
+
+    /// Measure a new keyframe after the robot moved `moved_m` metres (an [`Advance`]'s
+    /// `moved_m`): odometry increment, height, loop-closure detection.
+    pub fn keyframe(
+        &mut self,
+        robot: &Robot,
+        graph: &RoadGraph,
+        world: &World,
+        config: &MissionConfig,
+        moved_m: f64,
+    ) -> KeyframeSensing {
+        let true_pose = robot.true_pose(graph, world);
+        let edge = robot.edge();
+        let mult = edge
+            .map(|e| world.noise_multiplier(e, true_pose.position()))
+            .unwrap_or(1.0);
+        let (odometry, odometry_var) = measure_odometry(
+            &config.odometry,
+            self.true_prev.between(&true_pose),
+            moved_m,
+            mult,
+            &mut self.rng,
+        );
+        if config.odometry.z_sigma_per_sqrt_m > 0.0 {
+            let n: f64 = StandardNormal.sample(&mut self.rng);
+            self.z_m += n * config.odometry.z_sigma_per_sqrt_m * moved_m.sqrt() * mult;
+        }
+        let detection = self.detector.add_and_detect(true_pose, &mut self.rng);
+        self.true_prev = true_pose;
+        KeyframeSensing {
+            true_pose,
+            edge,
+            terrain_multiplier: mult,
+            odometry,
+            odometry_var,
+            z_m: self.z_m,
+            detection,
+        }
+    }
 }
 
 /// Nodes the robot passed while advancing, and whether the plan is finished.
