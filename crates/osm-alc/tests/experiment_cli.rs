@@ -1,5 +1,6 @@
 //! `osm-alc experiment` end to end on a small synthetic city: the Table 2 files, their rows,
-//! the paired comparison, and exit code 2 on an unknown strategy.
+//! the paired comparison, exit code 2 on an unknown strategy, resuming after SIGKILL and
+//! SIGINT, and sharded runs.
 
 use std::process::Command;
 
@@ -90,61 +91,95 @@ fn figures(path: &std::path::Path) -> serde_json::Value {
     v
 }
 
-#[test]
-fn a_killed_experiment_resumes_to_the_same_results() {
-    let dir = tempfile::tempdir().unwrap();
-    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let args = [
-        "experiment",
-        "synthetic:3:25",
-        "--seeds",
-        "4",
-        "--strategies",
-        "none,paper",
-        "--plan-attempts",
-        "200",
-        "--no-report",
-        "--out",
-    ];
-    let o = bin().args(args).arg(&a).output().unwrap();
+/// The experiment of the interruption tests: 8 missions on a small city.
+const RESUMABLE: [&str; 10] = [
+    "experiment",
+    "synthetic:3:25",
+    "--seeds",
+    "4",
+    "--strategies",
+    "none,paper",
+    "--plan-attempts",
+    "200",
+    "--no-report",
+    "--out",
+];
+
+/// Missions of [`RESUMABLE`].
+const RESUMABLE_MISSIONS: usize = 8;
+
+/// Missions stored for `--resume` in the run folder `d`.
+fn stored(d: &std::path::Path) -> usize {
+    std::fs::read_dir(d.join("missions"))
+        .map(|r| {
+            r.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".postcard"))
+            })
+            .count()
+        })
+        .unwrap_or(0)
+}
+
+/// [`RESUMABLE`] uninterrupted into `out`.
+fn run_resumable(out: &std::path::Path) {
+    let o = bin().args(RESUMABLE).arg(out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // The same run, killed (SIGKILL) once some missions have finished.
+}
+
+/// [`RESUMABLE`] started into `out`, returned once `n` missions are stored (or it ended):
+/// polls the resume store, so what is interrupted next has really finished missions.
+fn start_resumable_until_stored(out: &std::path::Path, n: usize) -> std::process::Child {
     let mut child = bin()
-        .args(args)
-        .arg(&b)
+        .args(RESUMABLE)
+        .arg(out)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let stored = |d: &std::path::Path| {
-        std::fs::read_dir(d.join("missions"))
-            .map(|r| {
-                r.filter(|e| {
-                    e.as_ref()
-                        .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".postcard"))
-                })
-                .count()
-            })
-            .unwrap_or(0)
-    };
     let t0 = std::time::Instant::now();
-    while stored(&b) < 2 && child.try_wait().unwrap().is_none() && t0.elapsed().as_secs() < 120 {
+    while stored(out) < n && child.try_wait().unwrap().is_none() {
+        assert!(
+            t0.elapsed().as_secs() < 600,
+            "no {n} missions stored after 10 minutes"
+        );
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
+    child
+}
+
+/// `--resume` into the interrupted run `out` completes it to the `results.json` of the
+/// uninterrupted run in `reference` (timing fields aside).
+fn resume_matches(out: &std::path::Path, reference: &std::path::Path) {
+    let o = bin()
+        .args(RESUMABLE)
+        .arg(out)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(stored(out), RESUMABLE_MISSIONS);
+    assert_eq!(
+        figures(&reference.join("results.json")),
+        figures(&out.join("results.json"))
+    );
+}
+
+#[test]
+fn a_killed_experiment_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    run_resumable(&a);
+    // The same run, killed (SIGKILL) once some missions have finished.
+    let mut child = start_resumable_until_stored(&b, 2);
     let _ = child.kill();
     let _ = child.wait();
     let done = stored(&b);
-    if done >= 8 {
+    if done >= RESUMABLE_MISSIONS {
         eprintln!("note: the run finished before it could be killed; checking the resume alone");
     }
-    assert!(!b.join("results.json").exists() || done >= 8);
-    let o = bin().args(args).arg(&b).arg("--resume").output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(stored(&b), 8);
-    assert_eq!(
-        figures(&a.join("results.json")),
-        figures(&b.join("results.json"))
-    );
+    assert!(!b.join("results.json").exists() || done >= RESUMABLE_MISSIONS);
+    resume_matches(&b, &a);
     // A resume against a different experiment is refused.
     let o = bin()
         .args([
@@ -167,6 +202,43 @@ fn a_killed_experiment_resumes_to_the_same_results() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// SIGINT (Ctrl-C) once some missions have finished: the run stops starting missions, exits
+/// 130, writes the table of what finished marked PARTIAL (`results.json` gets `partial`),
+/// and `--resume` completes it to the uninterrupted run's `results.json`.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_experiment_writes_a_partial_table_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    run_resumable(&a);
+    // One mission stored: the SIGINT handler is installed (before any mission starts).
+    let mut child = start_resumable_until_stored(&b, 1);
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success(), "kill -INT failed");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let md = std::fs::read_to_string(b.join("table2.md")).unwrap();
+    assert!(md.starts_with("**PARTIAL**"), "{md}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("results.json")).unwrap()).unwrap();
+    let p = &v["partial"];
+    assert_eq!(p["total"], RESUMABLE_MISSIONS, "{v}");
+    let finished = p["finished"].as_u64().unwrap() as usize;
+    assert!(
+        (1..RESUMABLE_MISSIONS).contains(&finished),
+        "finished {finished}"
+    );
+    assert_eq!(stored(&b), finished, "every finished mission is stored");
+    // The tables cover the seeds finished on every strategy.
+    let seeds = p["seeds_tabulated"].as_u64().unwrap() as usize;
+    assert!(seeds * 2 <= finished, "{v}");
+    assert_eq!(v["missions"], seeds * 2, "{v}");
+    resume_matches(&b, &a);
 }
 
 /// Three shards in separate processes, merged, give the `results.json` and `table2.md` of one
