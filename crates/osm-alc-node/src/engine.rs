@@ -30,6 +30,7 @@ use sim::mission::MissionConfig;
 use sim::robot::Robot;
 use sim::slam::{uncertainty, Slam};
 use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// Loop closures waiting for their keyframe, at most.
 const MAX_PENDING_LOOPS: usize = 100;
@@ -108,6 +109,10 @@ pub struct Engine {
     loop_closures: usize,
     counters: BTreeMap<String, u64>,
     clouds: u64,
+    replan_clock: Option<(Instant, Instant)>,
+    /// The driven part and the rest of the plan, for (step index, re-plans) — rebuilt only
+    /// when the robot starts a new step or the plan changes, as `sim::mission` does.
+    routes: Option<((usize, usize), Route, Route)>,
 }
 
 impl std::fmt::Debug for Engine {
@@ -186,6 +191,8 @@ impl Engine {
             loop_closures: 0,
             counters: BTreeMap::new(),
             clouds: 0,
+            replan_clock: None,
+            routes: None,
         })
     }
 
@@ -216,6 +223,19 @@ impl Engine {
     /// Point clouds accepted so far.
     pub fn clouds(&self) -> u64 {
         self.clouds
+    }
+    /// When the strategy's decision of the latest re-plan started and ended (wall clock, for
+    /// latency measurements; never part of an output); taken once.
+    pub fn take_replan_clock(&mut self) -> Option<(Instant, Instant)> {
+        self.replan_clock.take()
+    }
+
+    /// Precompute the strategy's per-map tables ([`Strategy::prepare`]), so that the first
+    /// re-plan is as fast as the later ones. Call it where the engine stays while it runs
+    /// (the tables are tied to its graph); the outputs are the same without it.
+    pub fn prepare(&mut self) -> crate::Result<()> {
+        self.strategy.prepare(&self.graph, self.end_node)?;
+        Ok(())
     }
 
     /// What the node publishes at start: the road graph and the whole plan.
@@ -576,17 +596,22 @@ impl Engine {
         dopt: f64,
         stamp: u64,
     ) -> Vec<Output> {
-        let Some(slam) = self.slam.as_ref() else {
+        let key = (self.robot.step_index(), self.replans);
+        if self.routes.as_ref().is_none_or(|r| r.0 != key) {
+            let traversed = self.robot.traversed(&self.graph);
+            let remaining = self.robot.remaining(&self.graph);
+            self.routes = Some((key, traversed, remaining));
+        }
+        let (Some(slam), Some((_, traversed, remaining))) = (self.slam.as_ref(), &self.routes)
+        else {
             return Vec::new();
         };
-        let traversed = self.robot.traversed(&self.graph);
-        let remaining = self.robot.remaining(&self.graph);
         let nn = self.robot.next_node();
         let state = MissionState {
             graph: &self.graph,
-            traversed: &traversed,
+            traversed,
             explored: &self.explored,
-            remaining: &remaining,
+            remaining,
             next_node: nn,
             end_node: self.end_node,
             travelled_m: self.robot.travelled_m(),
@@ -602,9 +627,10 @@ impl Engine {
             keyframe_spacing_m: self.cfg.keyframe_spacing_m,
             slam,
         };
-        let t0 = std::time::Instant::now();
+        let t0 = Instant::now();
         let decision = self.strategy.decide(&state);
-        let decide_s = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let decide_s = (t1 - t0).as_secs_f64();
         let (route, loop_target) = match decision {
             Ok(Decision::Continue) => return Vec::new(),
             Ok(Decision::Replace { route, loop_target }) => (route, loop_target),
@@ -631,6 +657,7 @@ impl Engine {
             return vec![self.event(v, stamp)];
         }
         self.replans += 1;
+        self.replan_clock = Some((t0, t1));
         let frame = self.params.map_frame.clone();
         vec![
             self.event(

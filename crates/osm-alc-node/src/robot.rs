@@ -96,9 +96,21 @@ pub struct RobotRun {
     pub round_trip_mean_s: f64,
     /// Longest round trip, seconds.
     pub round_trip_max_s: f64,
-    /// Per re-plan: wall time from publishing the triggering `/odom` to receiving the new
-    /// `Path`, seconds.
-    pub replan_latency_s: Vec<f64>,
+    /// Per re-plan: when the triggering `/odom` went out and the new `Path` came in.
+    pub replan_latency: Vec<ReplanLatency>,
+}
+
+/// One re-plan's latency as the robot sees it (wall clock).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReplanLatency {
+    /// The keyframe's stamp (of the `/odom` and of the `Path`), ns.
+    pub stamp_ns: u64,
+    /// When the `/odom` was handed to Zenoh, ns since the Unix epoch.
+    pub odom_sent_unix_ns: u64,
+    /// When the `Path` arrived, ns since the Unix epoch.
+    pub path_received_unix_ns: u64,
+    /// `/odom` handed to Zenoh → `Path` received, seconds.
+    pub latency_s: f64,
 }
 
 enum Heard {
@@ -286,7 +298,7 @@ pub fn run_robot(
         events: 0,
         round_trip_mean_s: 0.0,
         round_trip_max_s: 0.0,
-        replan_latency_s: Vec::new(),
+        replan_latency: Vec::new(),
     };
     let mut rt_total = 0.0;
     let mut true_path = vec![true_prev];
@@ -325,17 +337,9 @@ pub fn run_robot(
             );
             r.write("/ground_truth/odom", stamp, &truth)?;
         }
+        let sent = (Instant::now(), crate::run::unix_ns());
         pub_odom.publish(&m)?;
-        let replan = await_answer(
-            &rx,
-            stamp,
-            k,
-            t_send,
-            opts.timeout,
-            &mut run,
-            rec.as_mut(),
-            t,
-        )?;
+        let replan = await_answer(&rx, stamp, k, sent, opts.timeout, &mut run, rec.as_mut(), t)?;
         let rt = t_send.elapsed().as_secs_f64();
         rt_total += rt;
         run.round_trip_max_s = run.round_trip_max_s.max(rt);
@@ -442,13 +446,14 @@ fn check_plan(
     }
 }
 
-/// Wait for keyframe `k`'s goal; return the re-plan decided at `k`, if any.
+/// Wait for keyframe `k`'s goal (its `/odom` was sent at `sent`: monotonic, Unix ns); return
+/// the re-plan decided at `k`, if any.
 #[allow(clippy::too_many_arguments)]
 fn await_answer(
     rx: &Receiver<Heard>,
     stamp: u64,
     k: usize,
-    t_send: Instant,
+    sent: (Instant, u64),
     timeout: Duration,
     run: &mut RobotRun,
     mut rec: Option<&mut recording::Recorder>,
@@ -485,7 +490,12 @@ fn await_answer(
             }
             Heard::Path(p) => {
                 if p.header.stamp.as_nanos() == stamp && replan.is_some() {
-                    run.replan_latency_s.push(t_send.elapsed().as_secs_f64());
+                    run.replan_latency.push(ReplanLatency {
+                        stamp_ns: stamp,
+                        odom_sent_unix_ns: sent.1,
+                        path_received_unix_ns: crate::run::unix_ns(),
+                        latency_s: sent.0.elapsed().as_secs_f64(),
+                    });
                 }
                 if let Some(r) = rec.as_deref_mut() {
                     r.write(&t.global_path, p.header.stamp.as_nanos(), &p)?;

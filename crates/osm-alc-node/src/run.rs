@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{sync_channel, RecvTimeoutError, SyncSender};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 use zenoh_ros2::names::Qos;
 use zenoh_ros2::{Connection, NodeName, RawSample, RosNode};
 
@@ -73,8 +73,41 @@ pub struct RunOptions {
     pub max_runtime: Option<Duration>,
 }
 
+/// Where the time of one re-plan went on the node (wall clock), from the `/odom` sample whose
+/// keyframe triggered it to the new `Path` handed to Zenoh. Seconds unless named otherwise;
+/// the stages follow one another without gaps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReplanTiming {
+    /// The triggering input's stamp (the `Path`'s stamp), ns.
+    pub stamp_ns: u64,
+    /// When the sample reached the node's Zenoh callback, ns since the Unix epoch.
+    pub received_unix_ns: u64,
+    /// Callback (decode and checks) → the worker takes the sample from the queue.
+    pub queue_s: f64,
+    /// The keyframe before the decision: pose graph, waiting closures, covariance, state.
+    pub update_s: f64,
+    /// The strategy's decision (the re-plan itself).
+    pub decide_s: f64,
+    /// Decision → outputs built (event JSON, `Path` poses).
+    pub outputs_s: f64,
+    /// Outputs built → the `Path` encoded (CDR), the outputs before it published.
+    pub encode_s: f64,
+    /// The `Path` recorded (if recording) and handed to Zenoh (`put`).
+    pub publish_s: f64,
+    /// When that `put` returned, ns since the Unix epoch.
+    pub published_unix_ns: u64,
+}
+
+/// Now, ns since the Unix epoch (0 before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+        .unwrap_or(0)
+}
+
 /// What a run did.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct RunSummary {
     /// Keyframes created.
     pub keyframes: usize,
@@ -90,7 +123,13 @@ pub struct RunSummary {
     pub dropped: u64,
     /// Messages recorded, if recording.
     pub recorded: u64,
+    /// Per re-plan, where its time went.
+    pub replan_timings: Vec<ReplanTiming>,
 }
+
+/// A decoded sample on the queue: the input, its CDR bytes and topic (for the recording), and
+/// when the callback got it (monotonic and Unix ns).
+type Queued = (Input, Vec<u8>, String, (Instant, u64));
 
 fn decode<T: Message>(s: &RawSample, wrap: fn(T) -> Input) -> Input {
     if !s.is::<T>() {
@@ -129,6 +168,8 @@ pub fn run_engine(
     stop: Arc<AtomicBool>,
 ) -> Result<RunSummary> {
     let p = &opts.params;
+    // Before the node appears: the first re-plan then costs no more than the later ones.
+    engine.prepare()?;
     let node = RosNode::open(
         &opts.connection,
         NodeName {
@@ -151,17 +192,18 @@ pub fn run_engine(
     )?;
     let pub_graph = node.publisher::<MarkerArray>(&t.road_graph, latched)?;
 
-    let (tx, rx) = sync_channel::<(Input, Vec<u8>, String)>(10_000);
+    let (tx, rx) = sync_channel::<Queued>(10_000);
     let dropped = Arc::new(AtomicU64::new(0));
     let mut subs = Vec::new();
     macro_rules! sub {
         ($topic:expr, $ty:ty, $variant:path, $qos:expr) => {{
-            let tx: SyncSender<(Input, Vec<u8>, String)> = tx.clone();
+            let tx: SyncSender<Queued> = tx.clone();
             let dropped = dropped.clone();
             subs.push(
                 node.subscribe($topic, <$ty>::TYPE, $qos, move |s: RawSample| {
+                    let received = (Instant::now(), unix_ns());
                     let input = decode::<$ty>(&s, $variant);
-                    if tx.try_send((input, s.payload, s.topic)).is_err() {
+                    if tx.try_send((input, s.payload, s.topic, received)).is_err() {
                         dropped.fetch_add(1, Ordering::Relaxed);
                     }
                 })?,
@@ -184,7 +226,11 @@ pub fn run_engine(
         Some(path) => Some(recording::Recorder::create(path)?),
         None => None,
     };
-    let publish = |outs: Vec<Output>, rec: &mut Option<recording::Recorder>| -> Result<()> {
+    // Returns when the Path (if any) was encoded and when its put returned.
+    let publish = |outs: Vec<Output>,
+                   rec: &mut Option<recording::Recorder>|
+     -> Result<Option<(Instant, Instant)>> {
+        let mut path_clock = None;
         for o in outs {
             let (topic, ty, stamp, cdr) = match &o {
                 Output::Path(m) => (
@@ -209,11 +255,15 @@ pub fn run_engine(
                     continue;
                 }
             };
+            let encoded = Instant::now();
             if let Some(r) = rec.as_mut() {
                 r.write_raw(topic, ty, stamp, &cdr)?;
             }
             match &o {
-                Output::Path(_) => pub_path.publish_cdr(cdr)?,
+                Output::Path(_) => {
+                    pub_path.publish_cdr(cdr)?;
+                    path_clock = Some((encoded, Instant::now()));
+                }
                 Output::Goal(_) => pub_goal.publish_cdr(cdr)?,
                 Output::Uncertainty(..) => pub_unc.publish_cdr(cdr)?,
                 Output::Event(..) => pub_ev.publish_cdr(cdr)?,
@@ -221,16 +271,18 @@ pub fn run_engine(
                 Output::Estimate(_) => {}
             }
         }
-        Ok(())
+        Ok(path_clock)
     };
     publish(engine.start(), &mut rec)?;
+    let mut replan_timings = Vec::new();
     let t0 = std::time::Instant::now();
     loop {
         if stop.load(Ordering::Relaxed) || opts.max_runtime.is_some_and(|m| t0.elapsed() >= m) {
             break;
         }
         match rx.recv_timeout(Duration::from_millis(50)) {
-            Ok((input, payload, topic)) => {
+            Ok((input, payload, topic, (received, received_unix_ns))) => {
+                let taken = Instant::now();
                 if let Some(r) = rec.as_mut() {
                     let ty = match &input {
                         Input::Odom(_) => Some(Odometry::TYPE),
@@ -245,8 +297,25 @@ pub fn run_engine(
                         r.write_raw(&topic, ty, stamp, &payload)?;
                     }
                 }
+                let stamp_ns = engine_stamp(&input);
                 let outs = engine.handle(input);
-                publish(outs, &mut rec)?;
+                let built = Instant::now();
+                let clock = engine.take_replan_clock();
+                let path_clock = publish(outs, &mut rec)?;
+                if let (Some((d0, d1)), Some((encoded, sent))) = (clock, path_clock) {
+                    let s = |a: Instant, b: Instant| (b - a).as_secs_f64();
+                    replan_timings.push(ReplanTiming {
+                        stamp_ns,
+                        received_unix_ns,
+                        queue_s: s(received, taken),
+                        update_s: s(taken, d0),
+                        decide_s: s(d0, d1),
+                        outputs_s: s(d1, built),
+                        encode_s: s(built, encoded),
+                        publish_s: s(encoded, sent),
+                        published_unix_ns: unix_ns(),
+                    });
+                }
             }
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => break,
@@ -265,6 +334,7 @@ pub fn run_engine(
         bad_inputs: engine.counters().clone(),
         dropped: dropped.load(Ordering::Relaxed),
         recorded,
+        replan_timings,
     })
 }
 

@@ -99,7 +99,7 @@ pub enum Error {
     /// A node of the mission state outside the graph.
     #[error("mission state: {what} node {node} out of range (graph has {nodes} nodes)")]
     StateNode {
-        /// `"next"` or `"end"`.
+        /// `"next"`, `"end"` or `"target"`.
         what: &'static str,
         /// The node.
         node: NodeIx,

@@ -117,6 +117,15 @@ pub trait Strategy: Send {
     fn replans(&self) -> &[ReplanRecord] {
         &[]
     }
+    /// Precompute what the strategy keeps per map for a mission on `graph` ending at
+    /// `end_node`, so that no later decision pays for it (for a node that must answer a
+    /// trigger quickly). Optional: the decisions are the same with or without it. The cache
+    /// is tied to this `graph` value (pass the one the mission states will refer to). The
+    /// default does nothing.
+    fn prepare(&mut self, graph: &RoadGraph, end_node: NodeIx) -> crate::Result<()> {
+        let _ = (graph, end_node);
+        Ok(())
+    }
 }
 
 /// Follow the global route and never re-plan (the paper's "w/o ALC").

@@ -56,6 +56,7 @@ use crate::strategy::{Decision, MissionState, ReplanRecord, Strategy};
 use arcroute::{NodeIx, Route};
 use nalgebra::{Matrix3, Vector2};
 use rayon::prelude::*;
+use roadgraph::RoadGraph;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -369,11 +370,11 @@ impl GatedAlc {
         let past = (self.past_error_m2, state.travelled_m);
         let (decision, mut record) = match (
             super::check_state(state),
-            GraphCache::get(&mut self.cache, state.graph),
+            GraphCache::get(&mut self.cache, state.graph, state.end_node),
         ) {
-            (Ok(()), Ok(multi)) => {
+            (Ok(()), Ok(cache)) => {
                 let walker = Walker::new(state, p_close, past);
-                choose(&self.params, &walker, multi, plan_m, budget_m)
+                choose(&self.params, &walker, cache, plan_m, budget_m)
             }
             (Err(e), _) | (_, Err(e)) => {
                 tracing::warn!("gated: {e}; keeping the plan");
@@ -411,6 +412,11 @@ impl Strategy for GatedAlc {
     fn decide(&mut self, state: &MissionState<'_>) -> crate::Result<Decision> {
         super::check_state(state)?;
         Ok(self.decide_checked(state))
+    }
+
+    fn prepare(&mut self, graph: &RoadGraph, end_node: NodeIx) -> crate::Result<()> {
+        GraphCache::get(&mut self.cache, graph, end_node)?.prepare();
+        Ok(())
     }
 }
 
@@ -596,7 +602,7 @@ impl<'s, 'a> Walker<'s, 'a> {
 fn choose(
     p: &GatedParams,
     walker: &Walker<'_, '_>,
-    multi: &arcroute::MultiGraph,
+    cache: &GraphCache,
     plan_m: f64,
     budget_m: f64,
 ) -> (Decision, ReplanRecord) {
@@ -604,7 +610,12 @@ fn choose(
     let mut record = super::empty_record(state);
     let keep = walker.walk(state.remaining, None);
     let m_keep = walker.mission_mean_m(&keep);
-    let tree = match super::r2_tree(multi, state.explored, state.next_node, p.exploration_factor) {
+    let tree = match super::r2_tree(
+        &cache.multi,
+        state.explored,
+        state.next_node,
+        p.exploration_factor,
+    ) {
         Ok(t) => t,
         Err(e) => {
             tracing::warn!("gated: {e}; keeping the plan");
@@ -642,8 +653,7 @@ fn choose(
         .into_par_iter()
         .filter_map(|(_, r2)| {
             let target = *r2.nodes.last()?;
-            let cand: Candidate =
-                super::build_candidate(multi, state.explored, r2, target, state.end_node).ok()?;
+            let cand: Candidate = super::build_candidate(cache, state.explored, r2, target).ok()?;
             let extra = cand.length_m() - state.remaining.length_m;
             if extra > budget_m {
                 return None;

@@ -51,6 +51,15 @@ macro_rules! alc_strategy {
                 super::check_state(state)?;
                 self.decide_checked(state)
             }
+
+            fn prepare(
+                &mut self,
+                graph: &roadgraph::RoadGraph,
+                end_node: arcroute::NodeIx,
+            ) -> crate::Result<()> {
+                super::GraphCache::get(&mut self.cache, graph, end_node)?.prepare();
+                Ok(())
+            }
         }
     };
 }
@@ -65,7 +74,9 @@ use crate::{Error, Result};
 use arcroute::dijkstra::{ExplorationCost, ShortestPathTree};
 use arcroute::EdgeIx;
 use arcroute::{MultiGraph, NodeIx, Route};
+use rayon::prelude::*;
 use roadgraph::RoadGraph;
+use std::sync::OnceLock;
 
 /// Largest road graph (nodes) on which R3 is also compared with the open Chinese Postman
 /// fallback of `arcroute::rpp` (never worse, but a whole-graph matching per candidate).
@@ -93,31 +104,91 @@ impl Candidate {
     }
 }
 
-/// The road graph's CSR adjacency, built once per graph and reused across keyframes.
+/// What a strategy keeps per road graph across keyframes: the CSR adjacency, its connected
+/// components, and the Chinese-Postman fallbacks of R3 (below), rebuilt when the graph or
+/// the mission's end node changes.
 pub(crate) struct GraphCache {
     key: (usize, usize, usize),
     pub(crate) multi: MultiGraph,
+    /// Component id of every node.
+    component_of: Vec<u32>,
+    /// The end node the fallbacks lead to.
+    end: NodeIx,
+    /// Per start node `c`: the open Chinese Postman route `c → end` over every edge of `c`'s
+    /// component and its length (the fallback `arcroute::rpp` compares R3's heuristic with),
+    /// or why it failed; solved at most once per mission.
+    fallback: Vec<OnceLock<std::result::Result<(Route, f64), String>>>,
 }
 
 impl GraphCache {
-    /// The cached adjacency of `graph`, rebuilt when the graph changes.
+    /// The cache of `graph` for missions ending at `end`, rebuilt when either changes.
     pub(crate) fn get<'a>(
         slot: &'a mut Option<GraphCache>,
         graph: &RoadGraph,
-    ) -> Result<&'a MultiGraph> {
+        end: NodeIx,
+    ) -> Result<&'a GraphCache> {
         let key = (
             graph as *const RoadGraph as usize,
             graph.nodes.len(),
             graph.edges.len(),
         );
         let cache = match slot.take() {
-            Some(c) if c.key == key => c,
-            _ => GraphCache {
-                key,
-                multi: MultiGraph::from_graph(graph)?,
+            Some(c) if c.key == key && c.end == end => c,
+            Some(c) if c.key == key => GraphCache {
+                end,
+                fallback: (0..graph.nodes.len()).map(|_| OnceLock::new()).collect(),
+                ..c
             },
+            _ => {
+                let multi = MultiGraph::from_graph(graph)?;
+                GraphCache {
+                    key,
+                    component_of: multi.components().of,
+                    end,
+                    fallback: (0..graph.nodes.len()).map(|_| OnceLock::new()).collect(),
+                    multi,
+                }
+            }
         };
-        Ok(&slot.insert(cache).multi)
+        Ok(slot.insert(cache))
+    }
+
+    /// Solve the fallback of every start node now (in parallel), so that no re-plan has to.
+    pub(crate) fn prepare(&self) {
+        (0..self.fallback.len()).into_par_iter().for_each(|c| {
+            let _ = self.fallback_from(NodeIx(c));
+        });
+    }
+
+    /// The fallback from `start` to the end node (solved on first use).
+    fn fallback_from(&self, start: NodeIx) -> Result<&(Route, f64)> {
+        let slot = self.fallback.get(start.index()).ok_or(Error::StateNode {
+            what: "target",
+            node: start,
+            nodes: self.fallback.len(),
+        })?;
+        slot.get_or_init(|| {
+            let cs = self.component_of[start.index()];
+            let all: Vec<bool> = (0..self.multi.edge_count())
+                .map(|e| self.component_of[self.multi.ends(EdgeIx(e)).0.index()] == cs)
+                .collect();
+            let opts = arcroute::rpp::RppOptions {
+                compare_fallback: false,
+                ..Default::default()
+            };
+            arcroute::rpp::rural_postman_with(
+                &self.multi,
+                &arcroute::dijkstra::LengthCost,
+                &all,
+                start,
+                self.end,
+                &opts,
+            )
+            .map(|sol| (sol.route, sol.cost))
+            .map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| Error::Arcroute(arcroute::Error::Internal(e.clone())))
     }
 }
 
@@ -275,31 +346,51 @@ pub(crate) fn r2_tree<'g>(
 }
 
 /// Build candidate `target` from its R2 (a path of the tree): R3 is the open Rural Postman
-/// route over the edges left unexplored by R1 and R2, from `target` to `end`.
+/// route over the edges left unexplored by R1 and R2, from `target` to `cache`'s end node.
+///
+/// On graphs of up to [`RPP_FALLBACK_MAX_NODES`] nodes R3 is `arcroute::rpp`'s heuristic
+/// compared with its Chinese-Postman fallback (`RppOptions::compare_fallback`, the same
+/// comparison); the fallback depends only on the graph and the two ends, so it comes from
+/// the cache, solved once per start node instead of once per candidate and keyframe.
 pub(crate) fn build_candidate(
-    multi: &MultiGraph,
+    cache: &GraphCache,
     explored: &[bool],
     r2: Route,
     target: NodeIx,
-    end: NodeIx,
 ) -> Result<Candidate> {
+    let multi = &cache.multi;
     let after = explored_with(explored, &r2);
     let required: Vec<bool> = after.iter().map(|&e| !e).collect();
-    // The Chinese-Postman fallback comparison (a whole-component CPP per candidate) only
-    // pays on small graphs; on large ones the heuristic alone keeps a re-plan in budget.
     let opts = arcroute::rpp::RppOptions {
-        compare_fallback: multi.node_count() <= RPP_FALLBACK_MAX_NODES,
+        compare_fallback: false,
         ..Default::default()
     };
-    let r3 = arcroute::rpp::rural_postman_with(
+    let sol = arcroute::rpp::rural_postman_with(
         multi,
         &arcroute::dijkstra::LengthCost,
         &required,
         target,
-        end,
+        cache.end,
         &opts,
-    )?
-    .route;
+    )?;
+    let mut r3 = sol.route;
+    // The Chinese-Postman fallback comparison only pays on small graphs; on large ones the
+    // heuristic alone keeps a re-plan in budget. As in `rural_postman_with`: only when some
+    // edge is required and some edge of the start's component is not.
+    if multi.node_count() <= RPP_FALLBACK_MAX_NODES {
+        let cs = cache.component_of[target.index()];
+        let m = multi.edge_count();
+        let in_component = (0..m)
+            .filter(|&e| cache.component_of[multi.ends(EdgeIx(e)).0.index()] == cs)
+            .count();
+        let needed = required.iter().take(m).filter(|&&r| r).count();
+        if needed > 0 && in_component > needed {
+            let (fb, fc) = cache.fallback_from(target)?;
+            if *fc < sol.cost {
+                r3 = fb.clone();
+            }
+        }
+    }
     Ok(Candidate { target, r2, r3 })
 }
 
@@ -340,10 +431,11 @@ pub fn candidate_for(
     factor: f64,
 ) -> Result<Option<Candidate>> {
     check_state(state)?;
-    let multi = MultiGraph::from_graph(state.graph)?;
-    let tree = r2_tree(&multi, state.explored, state.next_node, factor)?;
+    let mut slot = None;
+    let cache = GraphCache::get(&mut slot, state.graph, state.end_node)?;
+    let tree = r2_tree(&cache.multi, state.explored, state.next_node, factor)?;
     match tree.path_to(target) {
-        Some(r2) => build_candidate(&multi, state.explored, r2, target, state.end_node).map(Some),
+        Some(r2) => build_candidate(cache, state.explored, r2, target).map(Some),
         None => Ok(None),
     }
 }

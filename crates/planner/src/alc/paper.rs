@@ -61,7 +61,7 @@ use super::{Candidate, GraphCache, PendingTarget};
 use crate::strategy::{Decision, MissionState, ReplanRecord, Strategy};
 use crate::{Error, Result};
 use arcroute::EdgeIx;
-use arcroute::{MultiGraph, NodeIx, Route};
+use arcroute::{NodeIx, Route};
 use nalgebra::{Matrix3, Vector2};
 use rayon::prelude::*;
 use reliability::counts::CountsTracker;
@@ -301,8 +301,8 @@ impl PaperAlc {
     /// unreachable end) are left out.
     pub fn evaluate(&mut self, state: &MissionState<'_>) -> Result<Vec<ScoredCandidate>> {
         super::check_state(state)?;
-        let multi = GraphCache::get(&mut self.cache, state.graph)?;
-        evaluate_candidates(&self.params, multi, state, &self.failed)
+        let cache = GraphCache::get(&mut self.cache, state.graph, state.end_node)?;
+        evaluate_candidates(&self.params, cache, state, &self.failed)
     }
 }
 
@@ -365,16 +365,16 @@ impl PaperAlc {
 }
 
 /// Score every candidate (module docs), best first.
-pub fn evaluate_candidates(
+pub(crate) fn evaluate_candidates(
     params: &PaperParams,
-    multi: &MultiGraph,
+    cache: &GraphCache,
     state: &MissionState<'_>,
     exclude: &[NodeIx],
 ) -> Result<Vec<ScoredCandidate>> {
     params.validate()?;
     let visited = super::visited_before(state);
     let tree = super::r2_tree(
-        multi,
+        &cache.multi,
         state.explored,
         state.next_node,
         params.exploration_factor,
@@ -392,7 +392,7 @@ pub fn evaluate_candidates(
     let mut scored: Vec<ScoredCandidate> = candidates
         .into_par_iter()
         .map_init(Buffers::default, |buf, (c, r2)| {
-            let cand = super::build_candidate(multi, state.explored, r2, c, state.end_node).ok()?;
+            let cand = super::build_candidate(cache, state.explored, r2, c).ok()?;
             let dopt = ctx.dopt(state.graph, &params.omega, &cand, buf).ok()?;
             let score = dopt / (r1.length_m + cand.length_m());
             score.is_finite().then_some(ScoredCandidate {

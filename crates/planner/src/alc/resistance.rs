@@ -218,11 +218,11 @@ impl ResistanceAlc {
             .max(0.0);
         let (decision, mut record) = match (
             super::check_state(state),
-            GraphCache::get(&mut self.cache, state.graph),
+            GraphCache::get(&mut self.cache, state.graph, state.end_node),
         ) {
-            (Ok(()), Ok(multi)) => {
+            (Ok(()), Ok(cache)) => {
                 let ctx = Ctx::new(&self.params, state, &cov_body);
-                evaluate(&ctx, multi, e_ref, budget_m)
+                evaluate(&ctx, cache, e_ref, budget_m)
             }
             (Err(e), _) | (_, Err(e)) => (Err(e), super::empty_record(state)),
         };
@@ -393,7 +393,7 @@ impl<'s, 'a> Ctx<'s, 'a> {
 
 fn evaluate(
     ctx: &Ctx<'_, '_>,
-    multi: &arcroute::MultiGraph,
+    cache: &GraphCache,
     e_ref: f64,
     budget_m: f64,
 ) -> (Result<Decision>, ReplanRecord) {
@@ -403,7 +403,12 @@ fn evaluate(
     let cost_keep = ctx.route_cost(state.remaining);
 
     // Detours: visited places reached first along their exploration-preferring path.
-    let tree = match super::r2_tree(multi, state.explored, state.next_node, p.exploration_factor) {
+    let tree = match super::r2_tree(
+        &cache.multi,
+        state.explored,
+        state.next_node,
+        p.exploration_factor,
+    ) {
         Ok(t) => t,
         Err(e) => return (Err(e), record),
     };
@@ -443,8 +448,7 @@ fn evaluate(
         .into_par_iter()
         .filter_map(|(_, r2)| {
             let target = *r2.nodes.last()?;
-            let cand: Candidate =
-                super::build_candidate(multi, state.explored, r2, target, state.end_node).ok()?;
+            let cand: Candidate = super::build_candidate(cache, state.explored, r2, target).ok()?;
             let extra = cand.length_m() - state.remaining.length_m;
             if extra > budget_m {
                 return None;
