@@ -1,7 +1,7 @@
 //! The simulator as the robot (`osm-alc simulate --via-zenoh`): world, robot, odometry and
-//! loop-closure detection run here, exactly as in [`sim::mission::run_mission`] (the same
-//! random draws in the same order), and every decision comes from a running `osm-alc node`
-//! through its topics only.
+//! loop-closure detection run here, exactly as in [`sim::mission::run_mission`] (both draw
+//! from [`sim::robot::Sensors`], so the same seed gives the same measurements), and every
+//! decision comes from a running `osm-alc node` through its topics only.
 //!
 //! Per keyframe `k` (stamp = mission time, `travelled_m / speed_mps`):
 //! 1. publish the loop closure detected at `k` (if any) on the loop-closure topic, then the
@@ -22,15 +22,11 @@ use crate::params::Topics;
 use crate::{topics, Error, Result};
 use alc_types::Pose2;
 use arcroute::Route;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use roadgraph::RoadGraph;
 use ros2_msgs::*;
 use serde::Serialize;
-use sim::loops::LoopDetector;
 use sim::mission::MissionConfig;
-use sim::robot::Robot;
+use sim::robot::{Robot, Sensors};
 use sim::world::World;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
@@ -100,9 +96,21 @@ pub struct RobotRun {
     pub round_trip_mean_s: f64,
     /// Longest round trip, seconds.
     pub round_trip_max_s: f64,
-    /// Per re-plan: wall time from publishing the triggering `/odom` to receiving the new
-    /// `Path`, seconds.
-    pub replan_latency_s: Vec<f64>,
+    /// Per re-plan: when the triggering `/odom` went out and the new `Path` came in.
+    pub replan_latency: Vec<ReplanLatency>,
+}
+
+/// One re-plan's latency as the robot sees it (wall clock).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReplanLatency {
+    /// The keyframe's stamp (of the `/odom` and of the `Path`), ns.
+    pub stamp_ns: u64,
+    /// When the `/odom` was handed to Zenoh, ns since the Unix epoch.
+    pub odom_sent_unix_ns: u64,
+    /// When the `Path` arrived, ns since the Unix epoch.
+    pub path_received_unix_ns: u64,
+    /// `/odom` handed to Zenoh → `Path` received, seconds.
+    pub latency_s: f64,
 }
 
 enum Heard {
@@ -270,14 +278,12 @@ pub fn run_robot(
         )?;
     }
 
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut robot = Robot::new(graph, plan.clone())?;
     let d = config.keyframe_spacing_m;
     let travel_cap = config.max_travel_factor * plan.length_m + 500.0;
     let loop_cov = config.loops.covariance();
-    let mut true_prev = robot.true_pose(graph, world);
-    let mut detector = LoopDetector::new(&config.loops)?;
-    let _ = detector.add_and_detect(true_prev, &mut rng);
+    let mut sensors = Sensors::new(&robot, graph, world, config, seed)?;
+    let mut true_prev = sensors.true_pose();
     let mut odom = true_prev;
     let mut var = [0.0; 3];
     let mut stamps: Vec<u64> = vec![0];
@@ -292,7 +298,7 @@ pub fn run_robot(
         events: 0,
         round_trip_mean_s: 0.0,
         round_trip_max_s: 0.0,
-        replan_latency_s: Vec::new(),
+        replan_latency: Vec::new(),
     };
     let mut rt_total = 0.0;
     let mut true_path = vec![true_prev];
@@ -331,17 +337,9 @@ pub fn run_robot(
             );
             r.write("/ground_truth/odom", stamp, &truth)?;
         }
+        let sent = (Instant::now(), crate::run::unix_ns());
         pub_odom.publish(&m)?;
-        let replan = await_answer(
-            &rx,
-            stamp,
-            k,
-            t_send,
-            opts.timeout,
-            &mut run,
-            rec.as_mut(),
-            t,
-        )?;
+        let replan = await_answer(&rx, stamp, k, sent, opts.timeout, &mut run, rec.as_mut(), t)?;
         let rt = t_send.elapsed().as_secs_f64();
         rt_total += rt;
         run.round_trip_max_s = run.round_trip_max_s.max(rt);
@@ -368,24 +366,11 @@ pub fn run_robot(
         if adv.moved_m <= 1e-9 {
             break;
         }
-        let true_k = robot.true_pose(graph, world);
-        let mult = robot
-            .edge()
-            .map(|e| world.noise_multiplier(e, true_k.position()))
-            .unwrap_or(1.0);
-        let (meas, v) = sim::robot::measure_odometry(
-            &config.odometry,
-            true_prev.between(&true_k),
-            adv.moved_m,
-            mult,
-            &mut rng,
-        );
-        if config.odometry.z_sigma_per_sqrt_m > 0.0 {
-            let _: f64 = StandardNormal.sample(&mut rng);
-        }
-        detection = detector.add_and_detect(true_k, &mut rng);
-        odom = odom.compose(&meas);
-        var = [0, 1, 2].map(|i| var[i] + v[i]);
+        let sensed = sensors.keyframe(&robot, graph, world, config, adv.moved_m);
+        let true_k = sensed.true_pose;
+        detection = sensed.detection;
+        odom = odom.compose(&sensed.odometry);
+        var = [0, 1, 2].map(|i| var[i] + sensed.odometry_var[i]);
         stamps.push(stamp_ns(
             robot.travelled_m(),
             config.speed_mps,
@@ -461,13 +446,14 @@ fn check_plan(
     }
 }
 
-/// Wait for keyframe `k`'s goal; return the re-plan decided at `k`, if any.
+/// Wait for keyframe `k`'s goal (its `/odom` was sent at `sent`: monotonic, Unix ns); return
+/// the re-plan decided at `k`, if any.
 #[allow(clippy::too_many_arguments)]
 fn await_answer(
     rx: &Receiver<Heard>,
     stamp: u64,
     k: usize,
-    t_send: Instant,
+    sent: (Instant, u64),
     timeout: Duration,
     run: &mut RobotRun,
     mut rec: Option<&mut recording::Recorder>,
@@ -504,7 +490,12 @@ fn await_answer(
             }
             Heard::Path(p) => {
                 if p.header.stamp.as_nanos() == stamp && replan.is_some() {
-                    run.replan_latency_s.push(t_send.elapsed().as_secs_f64());
+                    run.replan_latency.push(ReplanLatency {
+                        stamp_ns: stamp,
+                        odom_sent_unix_ns: sent.1,
+                        path_received_unix_ns: crate::run::unix_ns(),
+                        latency_s: sent.0.elapsed().as_secs_f64(),
+                    });
                 }
                 if let Some(r) = rec.as_deref_mut() {
                     r.write(&t.global_path, p.header.stamp.as_nanos(), &p)?;
