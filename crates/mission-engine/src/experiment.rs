@@ -48,6 +48,10 @@ pub struct ExperimentSpec {
     pub odometry_noise: f64,
     /// Detection probability of the loop-closure model at distance 0.
     pub loop_detection_probability: Option<f64>,
+    /// Heading bias of the odometry at noise factor 1, rad/m (`None`: the simulator's
+    /// default, 1e-5; `Some(0.0)`: no bias); scaled by [`ExperimentSpec::odometry_noise`]
+    /// like the σ.
+    pub heading_bias_rad_per_m: Option<f64>,
     /// Write the HTML report and figures.
     pub report: bool,
     /// Output folder.
@@ -128,7 +132,11 @@ impl ExperimentSpec {
             self.osm_offset_m,
             self.odometry_noise,
             self.loop_detection_probability
-        )
+        ) + &self
+            .heading_bias_rad_per_m
+            // Added only when set, so that the missions of earlier runs stay resumable.
+            .map(|b| format!("heading bias {b:?}\n"))
+            .unwrap_or_default()
     }
 
     /// The strategies in run order: `none` first, then the others without repeats.
@@ -162,6 +170,9 @@ impl ExperimentSpec {
                 "--odometry-noise",
                 format!("must be a positive finite factor, got {f}"),
             ));
+        }
+        if let Some(b) = self.heading_bias_rad_per_m {
+            c.odometry.heading_bias_rad_per_m = b;
         }
         c.odometry.sigma_per_sqrt_m = c.odometry.sigma_per_sqrt_m.map(|s| s * f);
         c.odometry.heading_bias_rad_per_m *= f;
@@ -218,6 +229,7 @@ impl ExperimentSpec {
 }
 
 /// A loaded map with its global plan.
+#[derive(Clone)]
 pub struct Map {
     /// Its spec.
     pub spec: MapSpec,
@@ -338,6 +350,10 @@ pub struct Summary {
     pub pooled: Vec<Pooled>,
     /// Paired comparisons of two ALC strategies over every map × seed.
     pub paired: Vec<Paired>,
+    /// The decision tables of the analysis plan (per-map tests, random-effects pooling, win
+    /// criteria; [`crate::table2::decide`]); absent when nothing was tabulated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decision: Option<crate::table2::Decision>,
     /// Missions run.
     pub missions: usize,
     /// Set when the run was interrupted: the tables cover only the seeds finished on every
@@ -424,13 +440,24 @@ impl Missions {
     pub fn is_empty(&self) -> bool {
         self.results.is_empty()
     }
+    /// Missions in the order map, seed, strategy (tests).
+    #[cfg(test)]
+    pub(crate) fn from_parts(results: Vec<MissionResult>, seeds: usize, strategies: usize) -> Self {
+        Self {
+            results,
+            seeds,
+            strategies,
+        }
+    }
 }
 
-fn reduction(b: &MissionResult, w: &MissionResult) -> f64 {
+/// APE reduction of `w` against the baseline `b`, percent.
+pub(crate) fn reduction(b: &MissionResult, w: &MissionResult) -> f64 {
     100.0 * (b.metrics.online_ape.mean - w.metrics.online_ape.mean) / b.metrics.online_ape.mean
 }
 
-fn length_change(b: &MissionResult, w: &MissionResult) -> f64 {
+/// Length change of `w` against the baseline `b`, percent.
+pub(crate) fn length_change(b: &MissionResult, w: &MissionResult) -> f64 {
     100.0 * (w.metrics.length_m - b.metrics.length_m) / b.metrics.length_m
 }
 
@@ -694,8 +721,13 @@ impl Prepared {
         } else {
             tabulate(&self.maps, &self.strategies, seeds, &missions)
         };
+        let decision = (seeds > 0)
+            .then(|| crate::table2::decide(&self.maps, &self.strategies, seeds, &missions));
         let mut md =
             crate::table2::markdown(&rows, &pooled, &paired, seeds, &self.config, missions.len());
+        if let Some(d) = &decision {
+            md.push_str(&crate::table2::decision_markdown(d));
+        }
         if let Some(p) = partial {
             md = format!(
                 "**PARTIAL**: the run was interrupted after {} of {} missions; this table covers \
@@ -709,6 +741,7 @@ impl Prepared {
             rows,
             pooled,
             paired,
+            decision,
             missions: missions.len(),
             partial,
             elapsed_s: t0.elapsed().as_secs_f64(),
@@ -777,9 +810,23 @@ pub fn run_interruptible(
         ));
     }
     spec.check()?;
-    let mut out = take_folder(spec)?;
+    let out = take_folder(spec)?;
     let store = Store::open(spec)?;
     let prep = Prepared::new(spec)?;
+    run_prepared(spec, prep, out, &store, on_mission, stop, t0)
+}
+
+/// The missions, tables and report of a run whose folder and store are taken and whose maps
+/// are planned (the body of [`run_interruptible`], shared with [`run_grid`]).
+fn run_prepared(
+    spec: &ExperimentSpec,
+    prep: Prepared,
+    mut out: outputs::OutDir,
+    store: &Store,
+    on_mission: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+    t0: std::time::Instant,
+) -> Result<Outcome> {
     let tasks = prep.tasks(spec.seeds);
     let results: Vec<Option<MissionResult>> = tasks
         .par_iter()
@@ -787,7 +834,7 @@ pub fn run_interruptible(
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
             }
-            let r = prep.mission(spec, &store, t);
+            let r = prep.mission(spec, store, t);
             on_mission();
             r.map(Some)
         })
@@ -836,6 +883,155 @@ pub fn run_interruptible(
     Err(Error::Interrupted {
         finished,
         total,
+        out: spec.out.clone(),
+    })
+}
+
+/// One cell of the sensitivity grid: the simulated odometry and detector it runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GridCell {
+    /// Factor on the odometry noise σ and the heading bias ([`ExperimentSpec::odometry_noise`]).
+    pub odometry_noise: f64,
+    /// Detection probability of the loop-closure model at distance 0.
+    pub loop_detection_probability: f64,
+    /// The simulator's heading bias (1e-5 rad/m × the noise factor) on, or off (0).
+    pub heading_bias: bool,
+}
+
+impl GridCell {
+    /// Folder name of the cell under `OUT/cells/`, e.g. `noise1_pdet0.8_bias-on`.
+    pub fn name(&self) -> String {
+        format!(
+            "noise{}_pdet{}_bias-{}",
+            self.odometry_noise,
+            self.loop_detection_probability,
+            if self.heading_bias { "on" } else { "off" }
+        )
+    }
+
+    /// The experiment of this cell: `spec` with the cell's odometry and detector, its own
+    /// folder under `spec.out/cells/`, and no report.
+    pub fn apply(&self, spec: &ExperimentSpec) -> ExperimentSpec {
+        let mut s = spec.clone();
+        s.odometry_noise = self.odometry_noise;
+        s.loop_detection_probability = Some(self.loop_detection_probability);
+        s.heading_bias_rad_per_m = if self.heading_bias { None } else { Some(0.0) };
+        s.report = false;
+        s.shard = None;
+        s.out = spec.out.join("cells").join(self.name());
+        s
+    }
+}
+
+/// The sensitivity grid of issue 16: odometry noise ×0.5 / ×1 / ×2, detection probability
+/// 0.5 / 0.8, heading bias on / off (12 cells), in that nesting order.
+pub fn sensitivity_grid() -> Vec<GridCell> {
+    let mut cells = Vec::new();
+    for odometry_noise in [0.5, 1.0, 2.0] {
+        for loop_detection_probability in [0.5, 0.8] {
+            for heading_bias in [true, false] {
+                cells.push(GridCell {
+                    odometry_noise,
+                    loop_detection_probability,
+                    heading_bias,
+                });
+            }
+        }
+    }
+    cells
+}
+
+/// One cell's outcome in `sensitivity.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridResult {
+    /// The cell.
+    pub cell: GridCell,
+    /// Missions of the cell.
+    pub missions: usize,
+    /// Its decision tables.
+    pub decision: Option<crate::table2::Decision>,
+}
+
+/// What [`run_grid`] returns.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridOutcome {
+    /// Every cell, in [`sensitivity_grid`] order.
+    pub cells: Vec<GridResult>,
+    /// `sensitivity.md`.
+    pub markdown: String,
+    /// Missions run or loaded.
+    pub missions: usize,
+    /// Wall time, seconds.
+    pub elapsed_s: f64,
+    /// Output folder.
+    pub out: PathBuf,
+}
+
+/// Run the sensitivity grid ([`sensitivity_grid`]) of the experiment `spec` (whose own noise,
+/// detector and heading-bias settings are replaced by each cell's): the maps are loaded and
+/// planned once, every cell is a complete experiment in `spec.out/cells/NAME/` (its
+/// `table2.md`, `results.json`, mission store; `--resume` resumes each), then
+/// `sensitivity.md`, `sensitivity.json` and (unless disabled) `report.html` with the heat maps
+/// are written into `spec.out`. Stops like [`run_interruptible`] when `stop` is set.
+pub fn run_grid(
+    spec: &ExperimentSpec,
+    on_mission: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+) -> Result<GridOutcome> {
+    let t0 = std::time::Instant::now();
+    if spec.shard.is_some() {
+        return Err(Error::option("--grid", "a grid is not sharded"));
+    }
+    let cells = sensitivity_grid();
+    for c in &cells {
+        c.apply(spec).check()?;
+    }
+    let mut out = take_folder(spec)?;
+    let first = Prepared::new(&cells[0].apply(spec))?;
+    let mut results = Vec::with_capacity(cells.len());
+    let mut missions = 0;
+    for c in &cells {
+        let sub = c.apply(spec);
+        let cell_out = take_folder(&sub)?;
+        let store = Store::open(&sub)?;
+        let prep = Prepared {
+            strategies: first.strategies.clone(),
+            maps: first.maps.clone(),
+            world_params: first.world_params.clone(),
+            config: sub.mission_config()?,
+        };
+        let o = run_prepared(
+            &sub,
+            prep,
+            cell_out,
+            &store,
+            on_mission,
+            stop,
+            std::time::Instant::now(),
+        )?;
+        missions += o.summary.missions;
+        results.push(GridResult {
+            cell: *c,
+            missions: o.summary.missions,
+            decision: o.summary.decision,
+        });
+    }
+    let markdown = crate::table2::grid_markdown(&results, spec.seeds, spec.maps.len());
+    crate::output::put(&mut out, "sensitivity.md", markdown.as_bytes())?;
+    crate::output::put(
+        &mut out,
+        "sensitivity.json",
+        crate::output::to_json(&results)?.as_bytes(),
+    )?;
+    if spec.report {
+        crate::table2::write_grid_report(&mut out, &results, &markdown)?;
+    }
+    out.finish()?;
+    Ok(GridOutcome {
+        cells: results,
+        markdown,
+        missions,
+        elapsed_s: t0.elapsed().as_secs_f64(),
         out: spec.out.clone(),
     })
 }

@@ -50,6 +50,72 @@ fn experiment_writes_table2_and_results() {
         assert_eq!(r["ape_with_m"]["n"], 2);
     }
     assert_eq!(v["paired"][0]["strategy"], "resistance");
+    // The decision tables of the analysis plan (docs/results/table2.md).
+    assert!(
+        md.contains("## Decision tables")
+            && md.contains("### Win criteria: `resistance` against `paper`"),
+        "{md}"
+    );
+    assert_eq!(v["decision"]["win"]["strategy"], "resistance");
+    assert!(v["decision"]["families"].as_array().unwrap().len() >= 4);
+}
+
+#[test]
+fn sensitivity_grid_runs_every_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let o = bin()
+        .args([
+            "experiment",
+            "synthetic:3:20",
+            "--prune-dead-ends",
+            "--seeds",
+            "2",
+            "--strategies",
+            "none,paper,gated",
+            "--plan-attempts",
+            "100",
+            "--grid",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("sensitivity.md")).unwrap();
+    assert_eq!(
+        md.lines().filter(|l| l.starts_with("| ×")).count(),
+        12,
+        "{md}"
+    );
+    assert!(md.contains("| ×2 | 0.5 | off |"), "{md}");
+    let cell = out.join("cells/noise0.5_pdet0.8_bias-off/table2.md");
+    let t = std::fs::read_to_string(&cell).unwrap();
+    assert!(
+        t.contains("heading bias 0e0 rad/m; loop detection probability 0.8"),
+        "{t}"
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("sensitivity grid") && html.contains("<svg"));
+    assert!(out.join("figures/sensitivity_0.png").exists());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sensitivity.json")).unwrap())
+            .unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 12);
+    // A grid cannot be combined with one cell's own settings.
+    let o = bin()
+        .args([
+            "experiment",
+            "synthetic:3:20",
+            "--grid",
+            "--heading-bias",
+            "0",
+            "--out",
+        ])
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
 }
 
 #[test]

@@ -15,6 +15,7 @@
 //! simulator that produced them.
 #![warn(missing_docs)]
 
+pub mod decision_plots;
 pub mod plots;
 pub mod table;
 

@@ -19,7 +19,7 @@ use std::sync::Once;
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -70,17 +70,17 @@ fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-type DrawResult = std::result::Result<(), String>;
+pub(crate) type DrawResult = std::result::Result<(), String>;
 
-trait Draw {
+pub(crate) trait Draw {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult;
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
+pub(crate) fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-fn render(name: &str, title: &str, size: (u32, u32), d: &impl Draw) -> Result<Figure> {
+pub(crate) fn render(name: &str, title: &str, size: (u32, u32), d: &impl Draw) -> Result<Figure> {
     register_font();
     let mut svg = String::new();
     {

@@ -94,6 +94,15 @@ pub struct RunArgs {
     /// Detection probability of the loop-closure model at distance 0 (default 0.8).
     #[arg(long)]
     pub loop_detection_probability: Option<f64>,
+    /// Heading bias of the simulated odometry at noise factor 1, rad/m (default 1e-5; 0 turns
+    /// it off); scaled by --odometry-noise like the σ.
+    #[arg(long)]
+    pub heading_bias: Option<f64>,
+    /// Run the sensitivity grid instead of one experiment: odometry noise ×0.5/×1/×2,
+    /// detection probability 0.5/0.8, heading bias on/off (12 experiments under
+    /// `--out`/cells/, then `sensitivity.md` and a report with heat maps).
+    #[arg(long, conflicts_with_all = ["shard", "odometry_noise", "loop_detection_probability", "heading_bias"])]
+    pub grid: bool,
     /// Do not write the HTML report and figures (tables only).
     #[arg(long)]
     pub no_report: bool,
@@ -148,6 +157,7 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
         return report(&o, out);
     }
     let args = args.run;
+    let grid = args.grid;
     let spec = spec_of(args)?;
     spec.check()?;
     if spec.shard.is_some() {
@@ -163,7 +173,12 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             )
         });
     }
-    let total = spec.maps.len() as u64 * spec.seeds * spec.strategy_list()?.len() as u64;
+    let cells = if grid {
+        mission_engine::experiment::sensitivity_grid().len() as u64
+    } else {
+        1
+    };
+    let total = cells * spec.maps.len() as u64 * spec.seeds * spec.strategy_list()?.len() as u64;
     let pb = ProgressBar::new(total);
     pb.set_style(
         ProgressStyle::with_template(
@@ -184,6 +199,20 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
             std::process::exit(130);
         }
     });
+    if grid {
+        let o = mission_engine::experiment::run_grid(&spec, &|| pb.inc(1), &stop);
+        pb.finish_and_clear();
+        let o = o?;
+        return out.emit(&o, || {
+            format!(
+                "{}\n{} missions in {:.1} s; written to {}",
+                o.markdown,
+                o.missions,
+                o.elapsed_s,
+                o.out.display()
+            )
+        });
+    }
     let o = mission_engine::experiment::run_interruptible(&spec, &|| pb.inc(1), &stop);
     pb.finish_and_clear();
     report(&o?, out)
@@ -233,6 +262,7 @@ fn spec_of(args: RunArgs) -> anyhow::Result<ExperimentSpec> {
         osm_offset_m: args.osm_offset_m,
         odometry_noise: args.odometry_noise,
         loop_detection_probability: args.loop_detection_probability,
+        heading_bias_rad_per_m: args.heading_bias,
         report: !args.no_report,
         out: args.out,
         resume: args.resume,
