@@ -160,8 +160,7 @@ fn run_core(
     keyframe_at_node[plan.nodes[0].index()] = Some(0);
 
     let t = Instant::now();
-    let mut sensors =
-        Sensors::with_detector(&robot, graph, world, config, seed, sensor.is_none())?;
+    let mut sensors = Sensors::with_detector(&robot, graph, world, config, seed, sensor.is_none())?;
     let true_prev = sensors.true_pose();
     timings.motion_s += t.elapsed().as_secs_f64();
 
