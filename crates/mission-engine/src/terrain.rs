@@ -1,6 +1,9 @@
 //! Terrain workflows of the front ends: train the point classifier on labelled clouds and
 //! synthetic scenes, label a scan, evaluate a model, write a synthetic scan.
 
+#[cfg(feature = "cli")]
+pub mod cli;
+
 use crate::error::{Context, Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};

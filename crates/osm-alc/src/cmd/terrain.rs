@@ -1,186 +1,30 @@
-//! `osm-alc terrain`: train, apply, evaluate and benchmark the terrain point classifier.
+//! `osm-alc terrain`: train, apply, evaluate and benchmark the terrain point classifier
+//! (arguments and calls in `mission_engine::terrain::cli`).
 
 use super::Output;
-use std::path::PathBuf;
-
-/// Arguments of `osm-alc terrain`.
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
-#[derive(clap::Subcommand, Debug)]
-enum What {
-    /// Train a random forest on labelled clouds (classified LAS, labelled PLY) and/or
-    /// synthetic scenes; report the test-split accuracy.
-    #[command(
-        after_help = "Examples:\n  osm-alc terrain train ../shared/data/lidar/las/*.las --out model.rf\n  osm-alc terrain train --synthetic 1,2,3 --voxel column:1.0 --out synth.rf"
-    )]
-    Train(TrainArgs),
-    /// Label every point of a scan (KITTI .bin, nuScenes .pcd.bin, PCD, LAS, PLY) and write a
-    /// PLY with a `label` property (0 road, 1 impassable, 2 obstacle).
-    #[command(
-        after_help = "Example:\n  osm-alc terrain predict model.rf scan.bin --out labelled.ply"
-    )]
-    Predict(PredictArgs),
-    /// Evaluate a model on labelled clouds (all points, or the test half with --split).
-    Eval(EvalArgs),
-    /// Write one labelled synthetic LiDAR scan (sensor frame) as PLY.
-    #[command(
-        after_help = "Example:\n  osm-alc terrain synth --seed 7 --pattern spinning64 --out scan.ply"
-    )]
-    Synth(SynthArgs),
-    /// Benchmarks against the scikit-learn reference (same code as `osm-alc bench terrain`).
-    Bench(mission_engine::bench::terrain::Args),
-}
-
-/// Forest hyper-parameters on the command line.
-#[derive(clap::Args, Debug, Clone)]
-pub struct ForestArgs {
-    /// Number of trees.
-    #[arg(long, default_value_t = 20)]
-    pub trees: usize,
-    /// Maximum tree depth (0 = unlimited).
-    #[arg(long, default_value_t = 12)]
-    pub max_depth: usize,
-    /// Minimum rows per leaf.
-    #[arg(long, default_value_t = 1)]
-    pub min_samples_leaf: usize,
-    /// Class weights: `uniform`, `balanced`, or three numbers `road,impassable,obstacle`.
-    #[arg(long, default_value = "uniform")]
-    pub class_weight: String,
-    /// Seed of the bootstrap and feature draws.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-}
-
-/// Arguments of `osm-alc terrain train`.
-#[derive(clap::Args, Debug)]
-pub struct TrainArgs {
-    /// Labelled clouds: classified LAS (ASPRS 2 → road, 3/4/5 → impassable, others → obstacle)
-    /// or PLY with a `label` property.
-    data: Vec<PathBuf>,
-    /// Where to write the model.
-    #[arg(long)]
-    out: PathBuf,
-    /// Voxel grid of the features: `cube:S` or `column:S` (metres).
-    #[arg(long, default_value = "cube:0.2")]
-    voxel: String,
-    /// Split every file at its median x (x < median trains, the rest tests), as the reference
-    /// does; `none` trains on everything.
-    #[arg(long, default_value = "median-x", value_parser = ["median-x", "none"])]
-    split: String,
-    /// Also train on synthetic scenes of these seeds (comma-separated), driven with the
-    /// sub-map; seeds + 1000 are the held-out test scenes.
-    #[arg(long, value_delimiter = ',')]
-    synthetic: Vec<u64>,
-    /// Scan pattern of the synthetic scenes: `livox` (Mid-360) or `spinning64`.
-    #[arg(long, default_value = "livox")]
-    pattern: String,
-    #[command(flatten)]
-    forest: ForestArgs,
-}
-
-/// Arguments of `osm-alc terrain predict`.
-#[derive(clap::Args, Debug)]
-pub struct PredictArgs {
-    /// Model file written by `osm-alc terrain train`.
-    model: PathBuf,
-    /// The scan.
-    scan: PathBuf,
-    /// Labelled PLY to write.
-    #[arg(long)]
-    out: Option<PathBuf>,
-}
-
-/// Arguments of `osm-alc terrain eval`.
-#[derive(clap::Args, Debug)]
-pub struct EvalArgs {
-    /// Model file.
-    model: PathBuf,
-    /// Labelled clouds.
-    data: Vec<PathBuf>,
-    /// Evaluate on the test halves (x ≥ median) only.
-    #[arg(long)]
-    split: bool,
-}
-
-/// Arguments of `osm-alc terrain synth`.
-#[derive(clap::Args, Debug)]
-pub struct SynthArgs {
-    /// Seed of the scene and the noise.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// `livox` (Mid-360) or `spinning64`.
-    #[arg(long, default_value = "livox")]
-    pattern: String,
-    /// Arc length along the main road (m).
-    #[arg(long, default_value_t = 40.0)]
-    at_m: f64,
-    /// Sensor height (m).
-    #[arg(long, default_value_t = 1.0)]
-    height_m: f64,
-    /// Output PLY (sensor frame, with labels).
-    #[arg(long)]
-    out: PathBuf,
-}
+pub use mission_engine::terrain::cli::Args;
 
 /// Run `osm-alc terrain`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    use mission_engine::terrain as t;
-    match args.what {
-        What::Train(a) => {
-            let req = t::TrainRequest {
-                data: a.data,
-                out: a.out,
-                voxel: a.voxel,
-                split_median_x: a.split == "median-x",
-                synthetic: a.synthetic,
-                pattern: a.pattern,
-                forest: t::forest_params(
-                    a.forest.trees,
-                    a.forest.max_depth,
-                    a.forest.min_samples_leaf,
-                    &a.forest.class_weight,
-                    a.forest.seed,
-                )?,
-            };
-            let bar = indicatif::ProgressBar::new(req.forest.n_trees as u64);
+    let bar = indicatif::ProgressBar::hidden();
+    let on_tree = |done: usize, total: usize| {
+        if bar.is_hidden() && !out.json {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            bar.set_length(total as u64);
             bar.set_style(
                 indicatif::ProgressStyle::with_template(
                     "training {bar:40} {pos}/{len} trees ({elapsed})",
                 )
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            let f = t::train(&req, &|| bar.inc(1))?;
-            bar.finish_and_clear();
-            out.emit(&f, || f.human())
         }
-        What::Predict(a) => {
-            let f = t::predict(&a.model, &a.scan, a.out.as_deref())?;
-            out.emit(&f, || f.human())
-        }
-        What::Eval(a) => {
-            let e = t::evaluate_files(&a.model, &a.data, a.split)?;
-            out.emit(&e, || e.table())
-        }
-        What::Synth(a) => {
-            let f = t::synth(a.seed, &a.pattern, a.at_m, a.height_m, &a.out)?;
-            out.emit(&f, || {
-                let c = f.label_counts;
-                format!(
-                    "{} points (road {}, impassable {}, obstacle {}) → {}",
-                    f.points, c[0], c[1], c[2], f.written
-                )
-            })
-        }
-        What::Bench(a) => super::bench::print(
-            mission_engine::bench::terrain::run(
-                a,
-                mission_engine::bench::Output { json: out.json },
-            )?,
-            out,
-        ),
-    }
+        bar.set_position(done as u64);
+    };
+    let r = mission_engine::terrain::cli::run(
+        args,
+        mission_engine::bench::Output { json: out.json },
+        &on_tree,
+    )?;
+    bar.finish_and_clear();
+    super::bench::print(r, out)
 }
