@@ -252,6 +252,22 @@ pub fn class_of_chain<'a>(
     ErrorClass::Other
 }
 
+/// The process exit code of an error chain (outermost first): 130 for an interrupted run
+/// (as a shell reports SIGINT, 128 + 2), else the class's code — 2 bad input, 3 numerical
+/// failure, 1 anything else.
+pub fn exit_code_of_chain<'a>(
+    chain: impl IntoIterator<Item = &'a (dyn std::error::Error + 'static)> + Clone,
+) -> u8 {
+    let interrupted = chain
+        .clone()
+        .into_iter()
+        .any(|c| matches!(c.downcast_ref::<Error>(), Some(Error::Interrupted { .. })));
+    if interrupted {
+        return 130;
+    }
+    class_of_chain(chain).exit_code()
+}
+
 fn library_class(e: &(dyn std::error::Error + 'static)) -> ErrorClass {
     class_of(e).unwrap_or(ErrorClass::Other)
 }
@@ -368,5 +384,39 @@ mod tests {
         assert_eq!(e.class().exit_code(), 1);
         let e: Error = arcroute::Error::Internal("bug".into()).into();
         assert_eq!(e.class().exit_code(), 1);
+    }
+}
+
+#[cfg(test)]
+mod exit_code_tests {
+    use super::*;
+
+    fn chain(e: &(dyn std::error::Error + 'static)) -> Vec<&(dyn std::error::Error + 'static)> {
+        std::iter::successors(Some(e), |c| c.source()).collect()
+    }
+
+    #[test]
+    fn exit_codes_by_class_and_interruption() {
+        let numerical = Error::from(reliability::Error::NotPositiveDefinite { pivot: 1, dim: 2 });
+        assert_eq!(exit_code_of_chain(chain(&numerical)), 3);
+        let bad = Error::option("--seeds", "0");
+        assert_eq!(exit_code_of_chain(chain(&bad)), 2);
+        let io = std::io::Error::other("internal");
+        let other: &(dyn std::error::Error + 'static) = &io;
+        assert_eq!(
+            exit_code_of_chain(Vec::<&(dyn std::error::Error + 'static)>::new()),
+            1
+        );
+        assert_eq!(
+            exit_code_of_chain(chain(other)),
+            2,
+            "a bare I/O error is bad input"
+        );
+        let stopped = Error::Interrupted {
+            finished: 1,
+            total: 2,
+            out: "o".into(),
+        };
+        assert_eq!(exit_code_of_chain(chain(&stopped)), 130);
     }
 }

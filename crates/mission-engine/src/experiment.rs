@@ -1253,3 +1253,53 @@ mod tests {
         assert!(md.contains(&format!("| {calls} |")), "{md}");
     }
 }
+
+/// The arguments of an `experiment` command line (`argv` as the process got it) after the
+/// word `experiment`, without the ones a merge replaces (`--out`, `--shard`, `--resume`) and
+/// the global ones (`--json`, `-v`): what a shard stores so that `experiment merge` can
+/// rebuild the same specification.
+pub fn replay_args(argv: &[String]) -> Vec<String> {
+    let from = argv
+        .iter()
+        .position(|a| a == "experiment")
+        .map_or(argv.len(), |i| i + 1);
+    let mut kept = Vec::new();
+    let mut it = argv[from..].iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" | "--shard" => {
+                it.next();
+            }
+            "--resume" | "--json" => {}
+            _ if a.starts_with("--out=") || a.starts_with("--shard=") => {}
+            _ if a == "--verbose" || (a.starts_with("-v") && a.trim_start_matches('v') == "-") => {}
+            _ => kept.push(a.clone()),
+        }
+    }
+    kept
+}
+
+#[cfg(test)]
+mod replay_tests {
+    #[test]
+    fn replay_args_drop_what_a_merge_replaces() {
+        let argv: Vec<String> = [
+            "osm-alc",
+            "-vv",
+            "experiment",
+            "a.osm",
+            "--seeds",
+            "3",
+            "--out",
+            "o",
+            "--shard=1/3",
+            "--resume",
+            "--json",
+            "--verbose",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        assert_eq!(super::replay_args(&argv), ["a.osm", "--seeds", "3"]);
+    }
+}

@@ -120,30 +120,6 @@ pub struct RunArgs {
     pub shard: Option<mission_engine::experiment::Shard>,
 }
 
-/// The arguments of this process after `experiment`, without the ones a merge replaces
-/// (`--out`, `--shard`, `--resume`) and the global ones.
-fn replay_args() -> Vec<String> {
-    let all: Vec<String> = std::env::args().collect();
-    let from = all
-        .iter()
-        .position(|a| a == "experiment")
-        .map_or(all.len(), |i| i + 1);
-    let mut kept = Vec::new();
-    let mut it = all[from..].iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" | "--shard" => {
-                it.next();
-            }
-            "--resume" | "--json" => {}
-            _ if a.starts_with("--out=") || a.starts_with("--shard=") => {}
-            _ if a == "--verbose" || (a.starts_with("-v") && a.trim_start_matches('v') == "-") => {}
-            _ => kept.push(a.clone()),
-        }
-    }
-    kept
-}
-
 /// Run `osm-alc experiment`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     if let Some(Sub::Merge { dirs, out: folder }) = args.merge {
@@ -161,7 +137,11 @@ pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
     let spec = spec_of(args)?;
     spec.check()?;
     if spec.shard.is_some() {
-        let o = mission_engine::experiment::run_shard(&spec, replay_args(), &|| {})?;
+        let o = mission_engine::experiment::run_shard(
+            &spec,
+            mission_engine::experiment::replay_args(&std::env::args().collect::<Vec<_>>()),
+            &|| {},
+        )?;
         return out.emit(&o, || {
             format!(
                 "shard {}/{}: {} missions in {:.1} s; written to {}",
@@ -222,7 +202,7 @@ fn report(o: &mission_engine::experiment::Outcome, out: Output) -> anyhow::Resul
 }
 
 fn spec_of(args: RunArgs) -> anyhow::Result<ExperimentSpec> {
-    let (maps, map_options) = super::multi_map(
+    let (maps, map_options) = mission_engine::input::multi_map(
         &args.maps,
         args.profile,
         args.consolidate,

@@ -81,51 +81,8 @@ pub fn missions_bar(total: u64, json: bool) -> indicatif::ProgressBar {
     pb
 }
 
-/// The map arguments of a multi-map command (`experiment`, `predictive`): the specs, and the
-/// build options (largest component, no densification).
-pub fn multi_map(
-    maps: &[String],
-    profile: String,
-    consolidate_m: Option<f64>,
-    prune_dead_ends: bool,
-) -> mission_engine::Result<(Vec<mission_engine::MapSpec>, mission_engine::MapOptions)> {
-    let specs = maps.iter().map(|s| s.parse()).collect::<Result<_, _>>()?;
-    let options = mission_engine::MapOptions {
-        profile,
-        consolidate_m,
-        densify_m: None,
-        components: mission_engine::Components::Largest,
-        prune_dead_ends,
-        osmnx_lengths: false,
-    };
-    Ok((specs, options))
-}
-
-/// Exit code of an error: 2 bad input, 3 numerical failure, 1 anything else
-/// ([`mission_engine::error::class_of_chain`]).
+/// Exit code of an error: 130 interrupted, 2 bad input, 3 numerical failure, 1 anything else
+/// ([`mission_engine::error::exit_code_of_chain`]).
 pub fn exit_code(e: &anyhow::Error) -> u8 {
-    // An interrupted run exits as a shell reports SIGINT: 128 + 2.
-    if e.chain().any(|c| {
-        matches!(
-            c.downcast_ref::<mission_engine::Error>(),
-            Some(mission_engine::Error::Interrupted { .. })
-        )
-    }) {
-        return 130;
-    }
-    mission_engine::error::class_of_chain(e.chain()).exit_code()
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn exit_code_by_class() {
-        use super::*;
-        let e = anyhow::Error::from(reliability::Error::NotPositiveDefinite { pivot: 1, dim: 2 })
-            .context("planning");
-        assert_eq!(exit_code(&e), 3);
-        assert_eq!(exit_code(&anyhow::anyhow!("internal")), 1);
-        let e: anyhow::Error = mission_engine::Error::option("--seeds", "0").into();
-        assert_eq!(exit_code(&e), 2);
-    }
+    mission_engine::error::exit_code_of_chain(e.chain())
 }

@@ -47,7 +47,7 @@ pub struct Args {
 
 /// Run `osm-alc predictive`.
 pub fn run(args: Args, out: Output) -> anyhow::Result<()> {
-    let (maps, map_options) = super::multi_map(
+    let (maps, map_options) = mission_engine::input::multi_map(
         &args.maps,
         args.profile,
         args.consolidate,
