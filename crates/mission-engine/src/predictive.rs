@@ -891,7 +891,11 @@ fn scatter(
                 .iter()
                 .find(|c| c.predictor == predictor && c.outcome == outcome);
             report::plots::scatter::Panel {
-                title: format!("{}: ρ = {}", m.map, c.map_or("–".into(), fmt_rho)),
+                title: format!(
+                    "{}: ρ = {}",
+                    short_label(&m.map),
+                    c.map_or("–".into(), fmt_rho)
+                ),
                 x_label: serde_name(predictor),
                 y_label: match outcome {
                     Outcome::Uncertainty => "mean online uncertainty (D-opt)".into(),
@@ -932,6 +936,16 @@ fn scatter(
         &panels,
         5,
     )?)
+}
+
+/// A map label short enough for a panel title: the file stem without the extract's source
+/// prefix, at most 20 characters.
+fn short_label(label: &str) -> String {
+    let stem = label.split('@').next().unwrap_or(label);
+    let stem = stem
+        .trim_start_matches("graphhopper_")
+        .trim_start_matches("pyrosm_");
+    stem.chars().take(20).collect()
 }
 
 fn serde_name_o(o: Outcome) -> &'static str {

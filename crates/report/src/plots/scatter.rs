@@ -74,7 +74,7 @@ fn draw_panel<DB: DrawingBackend>(
     let (y0, y1) = padded(pts.iter().flat_map(|q| [q.1 - bar(q.2), q.1 + bar(q.2)]));
     let (xs, ys) = (x1 - x0, y1 - y0);
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FAMILY, 15))
+        .caption(&p.title, (FAMILY, 13))
         .margin(8)
         .x_label_area_size(38)
         .y_label_area_size(62)
