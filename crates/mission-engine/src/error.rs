@@ -391,7 +391,9 @@ mod tests {
 mod exit_code_tests {
     use super::*;
 
-    fn chain(e: &(dyn std::error::Error + 'static)) -> Vec<&(dyn std::error::Error + 'static)> {
+    fn chain<'a>(
+        e: &'a (dyn std::error::Error + 'static),
+    ) -> Vec<&'a (dyn std::error::Error + 'static)> {
         std::iter::successors(Some(e), |c| c.source()).collect()
     }
 
