@@ -1190,6 +1190,31 @@ pub fn merge(spec: &ExperimentSpec, dirs: &[PathBuf]) -> Result<Outcome> {
     Ok(outcome)
 }
 
+/// The arguments of an `experiment` command line (`argv` as the process got it) after the
+/// word `experiment`, without the ones a merge replaces (`--out`, `--shard`, `--resume`) and
+/// the global ones (`--json`, `-v`): what a shard stores so that `experiment merge` can
+/// rebuild the same specification.
+pub fn replay_args(argv: &[String]) -> Vec<String> {
+    let from = argv
+        .iter()
+        .position(|a| a == "experiment")
+        .map_or(argv.len(), |i| i + 1);
+    let mut kept = Vec::new();
+    let mut it = argv[from..].iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" | "--shard" => {
+                it.next();
+            }
+            "--resume" | "--json" => {}
+            _ if a.starts_with("--out=") || a.starts_with("--shard=") => {}
+            _ if a == "--verbose" || (a.starts_with("-v") && a.trim_start_matches('v') == "-") => {}
+            _ => kept.push(a.clone()),
+        }
+    }
+    kept
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1252,31 +1277,6 @@ mod tests {
         assert!(md.contains("failed re-plans"), "{md}");
         assert!(md.contains(&format!("| {calls} |")), "{md}");
     }
-}
-
-/// The arguments of an `experiment` command line (`argv` as the process got it) after the
-/// word `experiment`, without the ones a merge replaces (`--out`, `--shard`, `--resume`) and
-/// the global ones (`--json`, `-v`): what a shard stores so that `experiment merge` can
-/// rebuild the same specification.
-pub fn replay_args(argv: &[String]) -> Vec<String> {
-    let from = argv
-        .iter()
-        .position(|a| a == "experiment")
-        .map_or(argv.len(), |i| i + 1);
-    let mut kept = Vec::new();
-    let mut it = argv[from..].iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" | "--shard" => {
-                it.next();
-            }
-            "--resume" | "--json" => {}
-            _ if a.starts_with("--out=") || a.starts_with("--shard=") => {}
-            _ if a == "--verbose" || (a.starts_with("-v") && a.trim_start_matches('v') == "-") => {}
-            _ => kept.push(a.clone()),
-        }
-    }
-    kept
 }
 
 #[cfg(test)]

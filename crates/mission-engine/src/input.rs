@@ -277,6 +277,27 @@ impl MapInput {
     }
 }
 
+/// The maps of a multi-map command (`experiment`, `predictive`): the specs parsed from
+/// `FILE[@BBOX]` strings, and the build options they share (largest component, no
+/// densification).
+pub fn multi_map(
+    maps: &[String],
+    profile: String,
+    consolidate_m: Option<f64>,
+    prune_dead_ends: bool,
+) -> Result<(Vec<MapSpec>, MapOptions)> {
+    let specs = maps.iter().map(|s| s.parse()).collect::<Result<_>>()?;
+    let options = MapOptions {
+        profile,
+        consolidate_m,
+        densify_m: None,
+        components: Components::Largest,
+        prune_dead_ends,
+        osmnx_lengths: false,
+    };
+    Ok((specs, options))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -319,25 +340,4 @@ mod tests {
         m.options.densify_m = Some(f64::NAN);
         assert!(m.build_options().is_err());
     }
-}
-
-/// The maps of a multi-map command (`experiment`, `predictive`): the specs parsed from
-/// `FILE[@BBOX]` strings, and the build options they share (largest component, no
-/// densification).
-pub fn multi_map(
-    maps: &[String],
-    profile: String,
-    consolidate_m: Option<f64>,
-    prune_dead_ends: bool,
-) -> Result<(Vec<MapSpec>, MapOptions)> {
-    let specs = maps.iter().map(|s| s.parse()).collect::<Result<_>>()?;
-    let options = MapOptions {
-        profile,
-        consolidate_m,
-        densify_m: None,
-        components: Components::Largest,
-        prune_dead_ends,
-        osmnx_lengths: false,
-    };
-    Ok((specs, options))
 }
