@@ -4,8 +4,9 @@
 //!
 //! * [`Connection`]: how to reach the Zenoh network (default: client of a router at
 //!   `tcp/127.0.0.1:7447`, multicast scouting off, listening nowhere).
-//! * [`RosNode`]: one Zenoh session with a node liveliness token (`NN`); publishers (`MP`) and
-//!   subscriptions (`MS`) with their own tokens. Transient-local publishers are zenoh-ext
+//! * `RosNode` (feature `session`, like everything that opens a Zenoh session): one Zenoh
+//!   session with a node liveliness token (`NN`); publishers (`MP`) and subscriptions (`MS`)
+//!   with their own tokens. Transient-local publishers are zenoh-ext
 //!   advanced publishers with a cache of `depth` samples, publisher detection and sporadic
 //!   heartbeat miss detection, as rmw_zenoh declares them, so late-joining ROS subscribers
 //!   get the latest sample.
