@@ -193,8 +193,10 @@ pub struct MissionResult {
     pub metrics: MissionMetrics,
     /// Wall-time split.
     pub timings: MissionTimings,
-    /// What the sensor front end did (`None` with the model front end).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// What the sensor front end did (`None` with the model front end). Always serialized:
+    /// the experiment's mission store is postcard, which cannot skip a field; `default` keeps
+    /// JSON files written before the field readable.
+    #[serde(default)]
     pub sensor: Option<SensorLog>,
 }
 
