@@ -414,9 +414,11 @@ impl MissionConfig {
     }
 }
 
-/// The loop-closure front end of a mission.
+/// The loop-closure front end of a mission. In JSON `"model"` or `{"sensor": {...}}`
+/// (externally tagged, not `"kind"`-tagged: the experiment's mission store is postcard, which
+/// cannot read an internally tagged enum).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
 #[allow(
     clippy::large_enum_variant,
     reason = "one value per mission configuration, never in a hot collection"
@@ -853,7 +855,7 @@ mod tests {
     #[test]
     fn front_end_reads_from_json() {
         let c: MissionConfig = serde_json::from_str(
-            r#"{"front_end": {"kind": "sensor", "pattern": "mid360", "retrieval_k": 5}}"#,
+            r#"{"front_end": {"sensor": {"pattern": "mid360", "retrieval_k": 5}}}"#,
         )
         .unwrap();
         let p = c.front_end.sensor().unwrap();
@@ -862,6 +864,24 @@ mod tests {
         // Files written before the front end existed read as the model.
         let old: MissionConfig = serde_json::from_str(r#"{"keyframe_spacing_m": 2.0}"#).unwrap();
         assert_eq!(old.front_end, FrontEnd::Model);
+        let model: MissionConfig = serde_json::from_str(r#"{"front_end": "model"}"#).unwrap();
+        assert_eq!(model.front_end, FrontEnd::Model);
+    }
+
+    #[test]
+    fn front_end_survives_the_postcard_store() {
+        // The experiment stores every finished mission (its config included) as postcard.
+        for c in [
+            MissionConfig::default(),
+            MissionConfig {
+                front_end: FrontEnd::Sensor(SensorParams::default()),
+                ..MissionConfig::default()
+            },
+        ] {
+            let bytes = postcard::to_stdvec(&c).unwrap();
+            let back: MissionConfig = postcard::from_bytes(&bytes).unwrap();
+            assert_eq!(back, c);
+        }
     }
 
     #[test]
