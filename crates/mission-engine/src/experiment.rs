@@ -270,16 +270,32 @@ pub struct Map {
     pub graph: RoadGraph,
     /// The w/o-ALC plan.
     pub plan: Route,
+    /// The map's OSM features (buildings, trees, areas, barriers) in the graph's frame, read
+    /// only for the sensor front end (its 3-D worlds are built from them,
+    /// [`crate::mission::sensor_world`]); `None` for the model front end and for maps without
+    /// OSM features (a GeoJSON or CSV graph: the procedural fill furnishes their streets).
+    pub features: Option<roadgraph::osm::features::OsmFeatures>,
 }
 
-/// Load one map and plan it from the default start ([`crate::start`]).
-pub fn load_map(spec: &MapSpec, options: &MapOptions, attempts: usize) -> Result<Map> {
+/// Load one map and plan it from the default start ([`crate::start`]); with
+/// `with_features`, also read its OSM features ([`Map::features`]).
+pub fn load_map(
+    spec: &MapSpec,
+    options: &MapOptions,
+    attempts: usize,
+    with_features: bool,
+) -> Result<Map> {
     let label = spec.label();
     let input = MapInput {
         spec: spec.clone(),
         options: options.clone(),
     };
     let graph = input.load()?.graph;
+    let features = if with_features {
+        input.features(&graph)?
+    } else {
+        None
+    };
     if graph.edges.is_empty() {
         return Err(Error::EmptyGraph {
             map: label,
@@ -294,6 +310,7 @@ pub fn load_map(spec: &MapSpec, options: &MapOptions, attempts: usize) -> Result
         label,
         graph,
         plan,
+        features,
     })
 }
 
@@ -680,16 +697,18 @@ impl Prepared {
     fn new(spec: &ExperimentSpec) -> Result<Self> {
         spec.check()?;
         let strategies = spec.strategy_list()?;
+        let config = spec.mission_config()?;
+        let sensor = config.front_end.sensor().is_some();
         let maps: Vec<Map> = spec
             .maps
             .iter()
-            .map(|m| load_map(m, &spec.map_options, spec.plan_attempts))
+            .map(|m| load_map(m, &spec.map_options, spec.plan_attempts, sensor))
             .collect::<Result<_>>()?;
         Ok(Self {
             strategies,
             maps,
             world_params: spec.world_params()?,
-            config: spec.mission_config()?,
+            config,
         })
     }
 
@@ -717,14 +736,36 @@ impl Prepared {
         let world = World::new(&map.graph, &self.world_params, seed)
             .with_context(|| format!("world of {}", map.label))?;
         let mut strat = spec.tuning.build(&self.strategies[k])?;
-        let r = sim::mission::run_mission(
+        // The sensor front end's 3-D world of this map and seed, from the map's OSM features
+        // (cheap beside the mission: 0.1–0.3 s, so it is not cached across strategies).
+        let sw = crate::mission::sensor_world(
             &map.graph,
             &world,
-            &map.plan,
-            strat.as_mut(),
+            map.features.as_ref(),
             &self.config,
             seed,
         )
+        .with_context(|| format!("3-D world of {}", map.label))?;
+        let r = match &sw {
+            Some(sw) => sim::mission::run_mission_sensor(
+                &map.graph,
+                &world,
+                sw,
+                &map.plan,
+                strat.as_mut(),
+                &self.config,
+                seed,
+                &mut |_| {},
+            ),
+            None => sim::mission::run_mission(
+                &map.graph,
+                &world,
+                &map.plan,
+                strat.as_mut(),
+                &self.config,
+                seed,
+            ),
+        }
         .with_context(|| {
             format!(
                 "mission on {} with `{}`, seed {seed}",
@@ -1299,6 +1340,7 @@ mod tests {
             label: "grid".into(),
             graph,
             plan,
+            features: None,
         }];
         let missions = Missions {
             results,
@@ -1322,7 +1364,7 @@ mod tests {
 mod seed_tests {
     use super::*;
 
-    fn spec(seeds: u64, first_seed: u64) -> ExperimentSpec {
+    pub(super) fn spec(seeds: u64, first_seed: u64) -> ExperimentSpec {
         ExperimentSpec {
             maps: vec!["synthetic:3:20".parse().unwrap()],
             map_options: MapOptions::default(),
@@ -1357,6 +1399,43 @@ mod seed_tests {
             let e = spec(seeds, first).check().unwrap_err().to_string();
             assert!(e.contains("--first-seed"), "{e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod sensor_world_tests {
+    use super::*;
+
+    /// With the sensor front end, an experiment's 3-D worlds come from the map's own OSM
+    /// buildings (not only the procedural fill); with the model front end nothing is read.
+    #[test]
+    fn sensor_experiments_build_their_worlds_from_the_maps_osm_features() {
+        let Some(file) = testdata::data_file("osm/graphhopper_bautzen.osm") else {
+            return;
+        };
+        let map: MapSpec = file.display().to_string().parse().unwrap();
+        let mut spec = super::seed_tests::spec(1, 1);
+        spec.maps = vec![map];
+        spec.plan_attempts = 10;
+        let model = Prepared::new(&spec).unwrap();
+        assert!(model.maps[0].features.is_none());
+        spec.front_end = mission_data::FrontEnd::Sensor(Default::default());
+        let prep = Prepared::new(&spec).unwrap();
+        let m = &prep.maps[0];
+        let f = m
+            .features
+            .as_ref()
+            .expect("features read for the sensor front end");
+        assert!(!f.buildings.is_empty());
+        let world = World::new(&m.graph, &prep.world_params, spec.seed(1)).unwrap();
+        let sw = crate::mission::sensor_world(&m.graph, &world, Some(f), &prep.config, 7)
+            .unwrap()
+            .unwrap();
+        assert!(sw.stats.osm_buildings > 0, "{:?}", sw.stats);
+        let bare = crate::mission::sensor_world(&m.graph, &world, None, &prep.config, 7)
+            .unwrap()
+            .unwrap();
+        assert_eq!(bare.stats.osm_buildings, 0);
     }
 }
 

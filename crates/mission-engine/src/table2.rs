@@ -1141,6 +1141,7 @@ mod tests {
                 label: (*l).into(),
                 graph: graph.clone(),
                 plan: plan.clone(),
+                features: None,
             })
             .collect();
         let names = ["none", "paper", "gated"].map(String::from).to_vec();
