@@ -5,10 +5,16 @@
 //! it (an advisory `flock` through `fs4`, released when the process ends, even by SIGKILL), so
 //! a second concurrent writer is refused with a message naming the holder, then removes every
 //! file the previous run listed in its manifest [`OutDir::MANIFEST`], and starts a new
-//! manifest. Files are written atomically through [`OutDir::write`] and recorded in the
-//! manifest as they land, so at any moment the folder holds the files of exactly one run and
-//! the manifest says which, and whether it finished ([`RunInfo::complete`]).
+//! manifest. Files are written atomically through [`OutDir::write`], each recorded in the
+//! manifest *before* it is renamed into place, so at any moment the folder holds the files of
+//! exactly one run, the manifest lists every one of them (and at most one name whose write a
+//! kill interrupted), and says whether the run finished ([`RunInfo::complete`]).
 //! [`OutDir::resume`] keeps the previous run's files instead (for runs that continue).
+//!
+//! Both also sweep what a killed run can leave besides its files: the hidden temporary file
+//! of an interrupted atomic write (`.NAME.XXXXXX.tmp` beside each listed name and beside the
+//! manifest), and — on [`OutDir::create`] — the sub-folders the previous run's files were in,
+//! once they are empty (a folder that still holds anything, e.g. a user's file, stays).
 
 use crate::atomic::write_atomic;
 use crate::{Error, Result};
@@ -68,6 +74,15 @@ pub struct OutDir {
     previous: Option<RunInfo>,
 }
 
+/// Remove `p` if it exists.
+fn remove_if_present(p: &Path) -> Result<()> {
+    match std::fs::remove_file(p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(p, e)),
+    }
+}
+
 fn plain_name(dir: &Path, name: &str) -> Result<PathBuf> {
     let p = Path::new(name);
     let ok = !name.is_empty() && p.components().all(|c| matches!(c, Component::Normal(_)));
@@ -99,14 +114,26 @@ impl OutDir {
                 .map(|rel| d.dir.join(rel))
                 .collect();
             crate::same::refuse_same_file(inputs, &owned)?;
-            for p in owned {
+            for p in &owned {
                 // Names from the manifest are checked like ours: never outside the folder.
-                match std::fs::remove_file(&p) {
-                    Ok(()) => {}
-                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                    Err(e) => return Err(Error::io(p, e)),
-                }
+                remove_if_present(p)?;
             }
+            d.sweep_temporaries(&prev.files)?;
+            // Sub-folders the previous run's files were in, deepest first, if now empty.
+            let mut dirs: Vec<PathBuf> = owned
+                .iter()
+                .flat_map(|p| p.ancestors().skip(1))
+                .filter(|a| a.starts_with(&d.dir) && *a != d.dir)
+                .map(Path::to_path_buf)
+                .collect();
+            dirs.sort_by_key(|a| std::cmp::Reverse(a.components().count()));
+            dirs.dedup();
+            for a in dirs {
+                // Fails (and is left alone) when the folder is not empty or already gone.
+                let _ = std::fs::remove_dir(&a);
+            }
+        } else {
+            d.sweep_temporaries(&[])?;
         }
         d.save()?;
         Ok(d)
@@ -118,8 +145,49 @@ impl OutDir {
         if let Some(prev) = &d.previous {
             d.run.files = prev.files.clone();
         }
+        let files = d.run.files.clone();
+        d.sweep_temporaries(&files)?;
         d.save()?;
         Ok(d)
+    }
+
+    /// Remove the temporary files that an atomic write of one of `names` (or of the manifest)
+    /// left when its process was killed: `.NAME.*.tmp` beside each name. Only called with the
+    /// folder's lock held, so no other writer's temporary file can match.
+    fn sweep_temporaries(&self, names: &[String]) -> Result<()> {
+        let mut by_dir: std::collections::BTreeMap<PathBuf, Vec<String>> = Default::default();
+        let listed = names
+            .iter()
+            .map(String::as_str)
+            .chain(std::iter::once(Self::MANIFEST));
+        for n in listed {
+            let Ok(rel) = plain_name(&self.dir, n) else {
+                continue;
+            };
+            let path = self.dir.join(rel);
+            let (Some(parent), Some(file)) = (path.parent(), path.file_name()) else {
+                continue;
+            };
+            by_dir
+                .entry(parent.to_path_buf())
+                .or_default()
+                .push(format!(".{}.", file.to_string_lossy()));
+        }
+        for (parent, prefixes) in by_dir {
+            let entries = match std::fs::read_dir(&parent) {
+                Ok(e) => e,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(Error::io(parent, e)),
+            };
+            for entry in entries {
+                let entry = entry.map_err(|e| Error::io(&parent, e))?;
+                let name = entry.file_name().to_string_lossy().into_owned();
+                if name.ends_with(".tmp") && prefixes.iter().any(|p| name.starts_with(p.as_str())) {
+                    remove_if_present(&entry.path())?;
+                }
+            }
+        }
+        Ok(())
     }
 
     fn open(dir: &Path, run: RunInfo) -> Result<Self> {
@@ -223,8 +291,10 @@ impl OutDir {
                 source: e,
             })?;
         }
-        write_atomic(&path, f)?;
+        // Listed first: a kill between the rename and the manifest's update must not leave
+        // a file the next run does not know to remove.
         self.record(name)?;
+        write_atomic(&path, f)?;
         Ok(path)
     }
 
@@ -292,6 +362,79 @@ mod tests {
             std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
             "mine"
         );
+    }
+
+    #[test]
+    fn a_rerun_removes_the_emptied_sub_folders_and_keeps_the_others() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        let mut a = OutDir::create(&dir, RunInfo::new("experiment", None), &[]).unwrap();
+        write(&mut a, "plots/a/x.svg", "x");
+        write(&mut a, "plots/y.svg", "y");
+        write(&mut a, "report/index.html", "i");
+        a.finish().unwrap();
+        std::fs::write(dir.join("report/mine.txt"), "mine").unwrap();
+        OutDir::create(&dir, RunInfo::new("experiment --no-report", None), &[]).unwrap();
+        assert!(!dir.join("plots").exists(), "an empty plots/ stayed behind");
+        assert!(!dir.join("report/index.html").exists());
+        // A folder that still holds a file of the user's stays, with the file.
+        assert!(dir.join("report/mine.txt").exists());
+    }
+
+    #[test]
+    fn a_killed_write_leaves_no_temporary_file_and_no_unlisted_file() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        let mut a = OutDir::create(&dir, RunInfo::new("simulate", None), &[]).unwrap();
+        write(&mut a, "metrics.json", "{}");
+        // What a SIGKILL inside a write leaves: the name listed, the temporary file there,
+        // the file itself not yet renamed into place.
+        a.record("plots/route.svg").unwrap();
+        std::fs::create_dir_all(dir.join("plots")).unwrap();
+        std::fs::write(dir.join("plots/.route.svg.AbC123.tmp"), "half").unwrap();
+        std::fs::write(dir.join(".osm-alc-run.json.XyZ789.tmp"), "half").unwrap();
+        std::fs::write(dir.join(".notes.txt.swp"), "the user's").unwrap();
+        let listed = a.run().files.clone();
+        assert_eq!(listed, ["metrics.json", "plots/route.svg"]);
+        drop(a);
+        // A resumed run sweeps the temporary files and keeps the finished ones.
+        let b = OutDir::resume(&dir, RunInfo::new("simulate --resume", None)).unwrap();
+        assert!(!dir.join("plots/.route.svg.AbC123.tmp").exists());
+        assert!(!dir.join(".osm-alc-run.json.XyZ789.tmp").exists());
+        assert!(dir.join("metrics.json").exists());
+        drop(b);
+        std::fs::write(dir.join("plots/.route.svg.Q1.tmp"), "half").unwrap();
+        OutDir::create(&dir, RunInfo::new("simulate", None), &[]).unwrap();
+        assert!(!dir.join("plots").exists());
+        assert!(!dir.join("metrics.json").exists());
+        // Not ours: a hidden file that is not a temporary file of a listed name.
+        assert!(dir.join(".notes.txt.swp").exists());
+    }
+
+    #[test]
+    fn a_file_is_listed_before_it_lands() {
+        let t = tempfile::tempdir().unwrap();
+        let dir = t.path().join("out");
+        let mut a = OutDir::create(&dir, RunInfo::new("simulate", None), &[]).unwrap();
+        let manifest = dir.join(OutDir::MANIFEST);
+        a.write("metrics.json", |w| {
+            // While the file is being written, the manifest on disk already lists it.
+            let m: RunInfo = serde_json::from_slice(&std::fs::read(&manifest).unwrap()).unwrap();
+            assert_eq!(m.files, ["metrics.json"]);
+            w.write_all(b"{}")
+        })
+        .unwrap();
+        // A failed write leaves its name listed but no file; the next run copes.
+        let e = a
+            .write("broken.json", |_| {
+                Err(std::io::Error::other("disk on fire"))
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("disk on fire"), "{e}");
+        assert!(!dir.join("broken.json").exists());
+        drop(a);
+        OutDir::create(&dir, RunInfo::new("simulate", None), &[]).unwrap();
+        assert!(!dir.join("metrics.json").exists());
     }
 
     #[test]

@@ -230,6 +230,16 @@ fn a_gzip_bomb_of_spaces_is_refused_early() {
         e.contains("bomb.osm.gz") && e.contains("no XML markup"),
         "{e}"
     );
+    // The place named is where the guard fired (past the 16 MiB of spaces), not the XML
+    // reader's position before the text it was buffering ("line 1, column 1").
+    assert!(!e.contains("line 1, column 1"), "{e}");
+    let at: u64 = e
+        .split("byte offset ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no byte offset in {e}"));
+    assert!(at > roadgraph::osm::xml::MAX_MARKUP_GAP, "{e}");
 }
 
 fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {

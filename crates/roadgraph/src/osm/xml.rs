@@ -89,12 +89,43 @@ impl<R: Read> Read for MarkupGuard<R> {
         }
         self.offset += n as u64;
         if self.gap > MAX_MARKUP_GAP {
-            return Err(std::io::Error::other(format!(
-                "no XML markup in the {} bytes before byte offset {}: not OSM XML (limit {MAX_MARKUP_GAP} bytes between tags)",
-                self.gap, self.offset
-            )));
+            return Err(std::io::Error::other(MarkupGap {
+                gap: self.gap,
+                offset: self.offset,
+            }));
         }
         Ok(n)
+    }
+}
+
+/// The I/O error of [`MarkupGuard`]: `gap` bytes without markup before byte `offset` of the
+/// decompressed stream (carried typed, so the parse error names that offset, not the XML
+/// reader's position, which has not moved past the text it was buffering).
+#[derive(Debug)]
+pub struct MarkupGap {
+    /// Bytes since the last `<` or `>`.
+    pub gap: u64,
+    /// Decompressed bytes read when the guard fired.
+    pub offset: u64,
+}
+
+impl std::fmt::Display for MarkupGap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "no XML markup in the {} bytes before it: not OSM XML (limit {MAX_MARKUP_GAP} bytes between tags)",
+            self.gap
+        )
+    }
+}
+
+impl std::error::Error for MarkupGap {}
+
+/// The [`MarkupGap`] inside an XML reader's error, if that is what it is.
+fn markup_gap(e: &quick_xml::Error) -> Option<&MarkupGap> {
+    match e {
+        quick_xml::Error::Io(io) => io.get_ref()?.downcast_ref::<MarkupGap>(),
+        _ => None,
     }
 }
 
@@ -186,6 +217,13 @@ impl<'a> Pass<'a> {
             let ev = match self.reader.read_event_into(&mut buf) {
                 Ok(ev) => ev,
                 Err(e) => {
+                    if let Some(g) = markup_gap(&e) {
+                        return Err(Error::parse(
+                            self.src.name(),
+                            format!("byte offset {} of the decompressed XML", g.offset),
+                            g.to_string(),
+                        ));
+                    }
                     let off = self.reader.error_position();
                     return Err(self.err(off, format!("malformed XML: {e}")));
                 }
