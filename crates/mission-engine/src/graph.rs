@@ -30,7 +30,7 @@ pub struct GraphFigures {
     pub self_loops: usize,
     /// Parallel edges beyond the first.
     pub parallel_extra_edges: usize,
-    /// `[min_lon, min_lat, max_lon, max_lat]`.
+    /// `[west_lon, min_lat, east_lon, max_lat]`, degrees (west > east across the antimeridian).
     pub bbox: [f64; 4],
     /// OSM nodes dropped with the smaller components.
     pub dropped_nodes: usize,

@@ -381,6 +381,15 @@ fn output_across_the_antimeridian_stays_beside_it() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let total = v["total_length_m"].as_f64().unwrap();
     assert!((total - 217.2).abs() < 1.0, "{total}");
+    // The box is the short one across the antimeridian (RFC 7946 §5.2: west > east), not one
+    // around the globe.
+    let b: Vec<f64> = v["bbox"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(b[0] > 179.99 && b[2] < -179.99, "{b:?}");
     let mut lons = Vec::new();
     geojson_lons(
         &serde_json::from_str(&std::fs::read_to_string(&graph).unwrap()).unwrap(),

@@ -690,7 +690,11 @@ impl RoadGraph {
             .map(|(i, _)| NodeIx(i))
     }
 
-    /// `[min_lon, min_lat, max_lon, max_lat]` of the nodes (zeros for an empty graph).
+    /// `[west_lon, min_lat, east_lon, max_lat]` of the nodes, degrees (zeros for an empty
+    /// graph): the shortest interval of longitudes that holds every node, so a graph across
+    /// the antimeridian has `west_lon > east_lon` (the convention of RFC 7946 §5.2) instead of
+    /// a box around the globe; elsewhere `west_lon` and `east_lon` are the least and greatest
+    /// longitude.
     pub fn bbox(&self) -> [f64; 4] {
         latlon_bbox(&self.nodes)
     }
@@ -790,24 +794,49 @@ fn latlon_bbox(nodes: &[Node]) -> [f64; 4] {
     if nodes.is_empty() {
         return [0.0; 4];
     }
-    let mut b = [
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    ];
+    let (mut lat_min, mut lat_max) = (f64::INFINITY, f64::NEG_INFINITY);
     for n in nodes {
-        b[0] = b[0].min(n.lon);
-        b[1] = b[1].min(n.lat);
-        b[2] = b[2].max(n.lon);
-        b[3] = b[3].max(n.lat);
+        lat_min = lat_min.min(n.lat);
+        lat_max = lat_max.max(n.lat);
     }
-    b
+    let [west, east] = lon_interval(nodes.iter().map(|n| n.lon));
+    [west, lat_min, east, lat_max]
+}
+
+/// The shortest interval `[west, east]` of longitudes (degrees, in [−180, 180]) holding all of
+/// `lons`, walking east from `west`: the complement of the widest gap between neighbouring
+/// longitudes on the circle. `west > east` when it crosses the antimeridian. O(n log n).
+fn lon_interval(lons: impl Iterator<Item = f64>) -> [f64; 2] {
+    let mut v: Vec<f64> = lons.filter(|l| l.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    let (Some(&lo), Some(&hi)) = (v.first(), v.last()) else {
+        return [0.0, 0.0];
+    };
+    // The gap across the antimeridian, from the greatest longitude east to the least.
+    let (mut gap, mut west, mut east) = (lo + 360.0 - hi, lo, hi);
+    for w in v.windows(2) {
+        if w[1] - w[0] > gap {
+            (gap, west, east) = (w[1] - w[0], w[1], w[0]);
+        }
+    }
+    [west, east]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_longitude_interval_is_the_shortest_one_and_crosses_the_antimeridian_when_shorter() {
+        let i = |l: &[f64]| lon_interval(l.iter().copied());
+        assert_eq!(i(&[10.0, 10.5, 10.2]), [10.0, 10.5]);
+        assert_eq!(i(&[179.9995, -179.9995]), [179.9995, -179.9995]);
+        assert_eq!(i(&[170.0, -170.0, 179.0, -175.0]), [170.0, -170.0]);
+        // Half the globe either way: the plain interval.
+        assert_eq!(i(&[-90.0, 90.0]), [-90.0, 90.0]);
+        assert_eq!(i(&[5.0]), [5.0, 5.0]);
+        assert_eq!(i(&[]), [0.0, 0.0]);
+    }
 
     #[test]
     fn new_rejects_bad_edges() {

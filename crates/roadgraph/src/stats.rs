@@ -24,7 +24,8 @@ pub struct GraphStats {
     pub parallel_extra_edges: usize,
     /// Connected components.
     pub components: usize,
-    /// `[min_lon, min_lat, max_lon, max_lat]` of the nodes, degrees.
+    /// `[west_lon, min_lat, east_lon, max_lat]` of the nodes, degrees (west > east across the
+    /// antimeridian: [`crate::RoadGraph::bbox`]).
     pub bbox: [f64; 4],
 }
 
