@@ -9,9 +9,23 @@
 //! and building the grid is one pass over the primitives. The ground is not in the grid: it is
 //! intersected analytically (a plane with raised sidewalk cells), only over the part of the
 //! ray below the kerb height; where that part lies in 2 m blocks of one ground material at
-//! height 0, one plane intersection replaces the walk over the raster cells (same hit). Build
-//! O(P·c) for P primitives covering c cells each, plus O(raster cells) for the block map;
-//! query O(cells crossed + primitives in them).
+//! height 0, one plane intersection replaces the walk over the raster cells (same hit). The
+//! walk reads a copy of the raster in 8 × 8 tiles (one cache line each). Build O(P·c) for P
+//! primitives covering c cells each, plus O(raster cells) for the block map; query O(cells
+//! crossed + primitives in them).
+//!
+//! **Columns** ([`Grid::cast_column`]). The beams of one azimuth step of a spinning LiDAR
+//! share their origin and their horizontal direction `u` (the HDL-64E pattern has no
+//! per-beam azimuth offsets), so they lie in one vertical half-plane and cross the same grid
+//! cells. A column walks the grid once; each primitive it meets is reduced to the run of
+//! beams that can hit it (a wall crossed at horizontal distance `s` between heights `z₀` and
+//! `z₁` can only be hit by beams of slope `tan θ ∈ [(z₀ − o_z)/s, (z₁ − o_z)/s]`, widened for
+//! rounding; likewise a post, a crown or a roof over the stretch of `s` where the column
+//! can meet its footprint), found by two binary searches over the beams sorted by slope, and
+//! only those beams get the exact 3-D intersection of [`Grid::cast`]. The column's 2-D walk
+//! only gathers candidates; every hit is the exact per-ray intersection, so a column gives
+//! the hits of [`Grid::cast`] (tests: every HDL-64E ray from poses in a synthetic city, in
+//! the Bautzen world and over analytic scenes, and a property test over random columns).
 
 use world3d::{Material, Primitive, World3d};
 
@@ -28,6 +42,9 @@ pub(crate) enum Prim {
         start: u32,
         len: u32,
         z: f32,
+        /// Footprint box `[min x, min y]`, `[max x, max y]` (for the column gathering).
+        lo: [f32; 2],
+        hi: [f32; 2],
     },
     Cyl {
         c: [f32; 2],
@@ -68,9 +85,15 @@ pub struct Grid {
     // Ground raster (copied in f32 terms).
     g_origin: [f32; 2],
     g_cell: f32,
+    /// `1 / g_cell`.
+    g_inv_cell: f32,
     g_nx: usize,
     g_ny: usize,
+    /// The raster's cells in tiles of [`TILE`] × [`TILE`] (row-major inside a tile, tiles
+    /// row-major), so that the few cells a ray walks mostly share one cache line.
     g_cells: Vec<u8>,
+    /// Tiles per raster row.
+    g_tnx: usize,
     g_kerb: f32,
     g_outside: Material,
     /// Blocks of `GROUND_BLOCK` × `GROUND_BLOCK` raster cells: the material of a block whose
@@ -80,8 +103,165 @@ pub struct Grid {
     g_bny: usize,
 }
 
+/// Most rays [`Grid::cast_column`] resolves together.
+pub const COLUMN_MAX_RAYS: usize = 64;
+
+/// Per-thread scratch of [`Grid::cast_column`]: which primitives the current column has
+/// met, and the per-ray constants of the last column.
+#[derive(Debug, Clone, Default)]
+pub struct ColumnScratch {
+    seen: Seen,
+    consts: Option<Box<ColumnConsts>>,
+}
+
+/// A stamp per primitive: the primitives the current column has met, with nothing to clear
+/// between columns.
+#[derive(Debug, Clone, Default)]
+struct Seen {
+    marks: Vec<u32>,
+    stamp: u32,
+}
+
+impl Seen {
+    /// Starts a column over `prims` primitives.
+    fn begin(&mut self, prims: usize) {
+        if self.marks.len() != prims || self.stamp == u32::MAX {
+            self.marks.clear();
+            self.marks.resize(prims, 0);
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+    }
+
+    /// Whether the column meets primitive `id` for the first time (and marks it).
+    #[inline]
+    fn first_visit(&mut self, id: u32) -> bool {
+        let s = &mut self.marks[id as usize];
+        let first = *s != self.stamp;
+        *s = self.stamp;
+        first
+    }
+}
+
+/// The per-ray constants of a column, slot `i` for ray `order[i]`. They depend on the
+/// origin's height, the rays' vertical components, `t_min` and `t_max` only (the horizontal
+/// length of a unit direction follows from its vertical component up to rounding), so the
+/// columns of one scan share them.
+#[derive(Debug, Clone)]
+struct ColumnConsts {
+    key: [f32; 3],
+    z: [f32; COLUMN_MAX_RAYS],
+    n: usize,
+    /// `d_z / |d_xy|`, non-decreasing within 10⁻⁶.
+    slope: [f32; COLUMN_MAX_RAYS],
+    /// `|d_xy|`.
+    h_len: [f32; COLUMN_MAX_RAYS],
+    /// The end of the object search ([`Grid::ray_ends`]).
+    t_end: [f32; COLUMN_MAX_RAYS],
+    /// `t_end · |d_xy|`.
+    s_end: [f32; COLUMN_MAX_RAYS],
+    /// The floor crossing, NaN for rays that do not point down.
+    t_floor: [f32; COLUMN_MAX_RAYS],
+    /// The kerb-height crossing ([`Grid::kerb_crossing`]) of rays that point down.
+    t_kerb: [f32; COLUMN_MAX_RAYS],
+    /// The slot of the largest `|d_xy|`.
+    widest: usize,
+    /// Largest `s_end`, plus 1 mm.
+    s_far: f32,
+}
+
+impl ColumnConsts {
+    /// The constants of a column's rays, from `cache` when they equal the last column's
+    /// (else recomputed into it), or `None` when the column does not fit
+    /// [`Grid::cast_column`] (a ray with no horizontal extent, slopes out of `order`).
+    fn get<'a>(
+        cache: &'a mut Option<Box<ColumnConsts>>,
+        grid: &Grid,
+        o: [f32; 3],
+        dirs: &[[f32; 3]],
+        order: &[u8],
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<&'a ColumnConsts> {
+        let n = order.len();
+        let key = [o[2], t_min, t_max];
+        let fresh = cache.as_ref().is_some_and(|k| {
+            k.key == key
+                && k.n == n
+                && order
+                    .iter()
+                    .enumerate()
+                    .all(|(i, &j)| dirs.get(j as usize).is_some_and(|d| d[2] == k.z[i]))
+        });
+        if !fresh {
+            let mut k = Box::new(ColumnConsts {
+                key,
+                z: [0.0; COLUMN_MAX_RAYS],
+                n,
+                slope: [0.0; COLUMN_MAX_RAYS],
+                h_len: [0.0; COLUMN_MAX_RAYS],
+                t_end: [0.0; COLUMN_MAX_RAYS],
+                s_end: [0.0; COLUMN_MAX_RAYS],
+                t_floor: [f32::NAN; COLUMN_MAX_RAYS],
+                t_kerb: [0.0; COLUMN_MAX_RAYS],
+                widest: 0,
+                s_far: 0.0,
+            });
+            *cache = None;
+            for (i, &j) in order.iter().enumerate() {
+                let d = *dirs.get(j as usize)?;
+                let h = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                if h.is_nan() || h <= 1e-3 {
+                    return None;
+                }
+                let (t_end, t_floor) = grid.ray_ends(o, d, t_max);
+                k.z[i] = d[2];
+                k.h_len[i] = h;
+                k.slope[i] = d[2] / h;
+                k.t_end[i] = t_end;
+                k.s_end[i] = t_end * h;
+                if let Some(tf) = t_floor {
+                    k.t_floor[i] = tf;
+                    k.t_kerb[i] = grid.kerb_crossing(o, d, t_min);
+                }
+                if h > k.h_len[k.widest] {
+                    k.widest = i;
+                }
+                if k.slope[i].is_nan() || (i > 0 && k.slope[i] < k.slope[i - 1] - 1e-6) {
+                    return None;
+                }
+                k.s_far = k.s_far.max(k.s_end[i]);
+            }
+            k.s_far += 1e-3;
+            *cache = Some(k);
+        }
+        cache.as_deref()
+    }
+}
+
+/// Side of a raster tile of [`Grid`]'s cell copy, cells (8 × 8 one-byte cells: one
+/// 64-byte cache line).
+const TILE: usize = 8;
+
+/// The cells of a ground raster in tiles of [`TILE`] × [`TILE`] (see [`Grid`]'s `g_cells`).
+fn tiled(g: &world3d::Ground) -> Vec<u8> {
+    let (tnx, tny) = (g.nx.div_ceil(TILE), g.ny.div_ceil(TILE));
+    let mut t = vec![0u8; tnx * tny * TILE * TILE];
+    for iy in 0..g.ny {
+        for ix in 0..g.nx {
+            let i = ((iy / TILE) * tnx + ix / TILE) * TILE * TILE + (iy % TILE) * TILE + ix % TILE;
+            t[i] = g.cells[iy * g.nx + ix];
+        }
+    }
+    t
+}
+
 /// Side of a ground block, raster cells (8 × 0.25 m = 2 m with the default raster).
 const GROUND_BLOCK: usize = 8;
+/// Most ground blocks the uniform-ground shortcut reads for one ray (a 6 × 6 box, 12 m
+/// across with the default raster; the below-kerb stretch of a ray 1° under the horizon from
+/// the KITTI sensor height is 7 m long).
+const GROUND_MAX_BLOCKS: usize = 36;
 /// A ground block with more than one material or a raised cell.
 const MIXED: u8 = u8::MAX;
 /// Rays whose floor point lies within this distance of a raster cell edge take the cell walk
@@ -113,6 +293,23 @@ fn ground_blocks(g: &world3d::Ground) -> (Vec<u8>, usize, usize) {
         }
     }
     (blocks, bnx, bny)
+}
+
+/// `v.floor()` without the libm call that baseline x86-64 makes of it (SSE2 has no
+/// rounding instruction): the same value for every `f32` (±0 aside, which index alike).
+#[inline]
+pub(crate) fn floor_f32(v: f32) -> f32 {
+    // From 2²³ on every f32 is an integer; NaN and ±∞ fail the test and pass through.
+    if v.abs() < 8_388_608.0 {
+        let t = v as i32 as f32;
+        if t > v {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        v
+    }
 }
 
 fn seg_hits_box(a: [f64; 2], b: [f64; 2], lo: [f64; 2], hi: [f64; 2]) -> bool {
@@ -173,10 +370,13 @@ impl Grid {
                 Primitive::Roof { ring, z_m, .. } => {
                     let start = ring_pts.len() as u32;
                     ring_pts.extend(ring.iter().map(|q| [q[0] as f32, q[1] as f32]));
+                    let bx = p.bbox_xy();
                     Prim::Roof {
                         start,
                         len: ring.len() as u32,
                         z: *z_m as f32,
+                        lo: [bx[0] as f32, bx[1] as f32],
+                        hi: [bx[2] as f32, bx[3] as f32],
                     }
                 }
                 Primitive::Cylinder {
@@ -238,9 +438,11 @@ impl Grid {
             top: world.top_m() as f32,
             g_origin: [g.origin[0] as f32, g.origin[1] as f32],
             g_cell: g.cell_m as f32,
+            g_inv_cell: (1.0 / g.cell_m) as f32,
             g_nx: g.nx,
             g_ny: g.ny,
-            g_cells: g.cells.clone(),
+            g_cells: tiled(g),
+            g_tnx: g.nx.div_ceil(TILE),
             g_kerb: g.kerb_height_m as f32,
             g_outside: g.outside,
             g_blocks,
@@ -280,6 +482,17 @@ impl Grid {
         t_max: f32,
         blocks: bool,
     ) -> Option<Hit> {
+        let (t_end, t_floor) = self.ray_ends(o, d, t_max);
+        let mut best: Option<Hit> = None;
+        self.march_objects(o, d, t_min, t_end, &mut best);
+        self.finish_ground(o, d, t_min, t_max, t_floor, blocks, &mut best);
+        best
+    }
+
+    /// Where a ray's object search ends (the top of the world, the floor or `t_max`) and its
+    /// floor crossing, if it points down.
+    #[inline]
+    fn ray_ends(&self, o: [f32; 3], d: [f32; 3], t_max: f32) -> (f32, Option<f32>) {
         let mut t_end = t_max;
         if d[2] > 1e-6 {
             t_end = t_end.min(((self.top - o[2]) / d[2]).max(0.0));
@@ -292,13 +505,335 @@ impl Grid {
         if let Some(tf) = t_floor {
             t_end = t_end.min(tf.max(0.0));
         }
-        let mut best: Option<Hit> = None;
-        self.march_objects(o, d, t_min, t_end, &mut best);
+        (t_end, t_floor)
+    }
+
+    /// Where a downward ray starts its ground search: its kerb-height crossing (clamped to
+    /// `t_min` and 0).
+    #[inline]
+    fn kerb_crossing(&self, o: [f32; 3], d: [f32; 3], t_min: f32) -> f32 {
+        ((o[2] - self.g_kerb) / -d[2]).max(t_min).max(0.0)
+    }
+
+    /// The ground part of a cast, after the objects gave `best`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn finish_ground(
+        &self,
+        o: [f32; 3],
+        d: [f32; 3],
+        t_min: f32,
+        t_max: f32,
+        t_floor: Option<f32>,
+        blocks: bool,
+        best: &mut Option<Hit>,
+    ) {
         if let Some(tf) = t_floor {
             let t_stop = best.map_or(t_max, |h| h.t_m).min(tf);
-            self.march_ground(o, d, t_min, t_stop, tf, t_max, blocks, &mut best);
+            let t_start = self.kerb_crossing(o, d, t_min);
+            self.march_ground(o, d, t_min, t_start, t_stop, tf, t_max, blocks, best);
         }
-        best
+    }
+
+    /// The nearest hits of a *column* of rays from one origin whose horizontal directions
+    /// agree (the beams of one azimuth step of a spinning LiDAR): `hits[k]` is
+    /// [`Grid::cast`]`(o, dirs[k], t_min, t_max)`, up to the rounding of which grid cells a
+    /// ray grazing a cell corner visits.
+    ///
+    /// `order` lists the indices of `dirs` by ascending elevation (a permutation; a column
+    /// whose slopes do not follow it, whose horizontal directions disagree by more than
+    /// 10⁻⁶ rad, or with more than [`COLUMN_MAX_RAYS`] rays, is cast ray by ray).
+    ///
+    /// The 2-D grid is walked once along the column's horizontal direction `u`. Each
+    /// primitive met is bounded in the column's vertical half-plane: the horizontal
+    /// distances `s ∈ [s_a, s_b]` at which the 2-D ray can meet its footprint (the crossing
+    /// of a wall, the extent of a circle along `u`, the ray's stretch through a roof's box),
+    /// widened by 1 mm + 10⁻⁴·s, and its heights `[z_lo, z_hi]`. A ray of slope
+    /// `m = d_z / |d_xy|` (height `o_z + m·s` at distance `s`) can meet it only if
+    /// `m ∈ [min (z_lo − o_z)/s, max (z_hi − o_z)/s]` over `s ∈ [s_a, s_b]`; with the rays
+    /// sorted by slope that is one contiguous run of rays (two binary searches), and only
+    /// the rays of the run that are still searching get the exact 3-D test of
+    /// [`Grid::cast`]. A ray stops searching after the cell whose far edge lies 1 mm beyond
+    /// its nearest hit or its end, as in [`Grid::cast`]; the ground is then resolved ray by
+    /// ray as there.
+    #[allow(clippy::too_many_arguments)]
+    pub fn cast_column(
+        &self,
+        o: [f32; 3],
+        dirs: &[[f32; 3]],
+        order: &[u8],
+        t_min: f32,
+        t_max: f32,
+        scratch: &mut ColumnScratch,
+        hits: &mut [Option<Hit>],
+    ) {
+        let n = dirs.len();
+        let per_ray = |hits: &mut [Option<Hit>]| {
+            for (h, &d) in hits.iter_mut().zip(dirs) {
+                *h = self.cast(o, d, t_min, t_max);
+            }
+        };
+        if n == 0 || n > COLUMN_MAX_RAYS || order.len() != n || hits.len() != n {
+            per_ray(hits);
+            return;
+        }
+        // Per ray, in slope order (slot i holds ray order[i]): constants shared by the
+        // columns of a scan, computed at its first column.
+        scratch.seen.begin(self.prims.len());
+        let ColumnScratch { seen, consts } = scratch;
+        let Some(k) = ColumnConsts::get(consts, self, o, dirs, order, t_min, t_max) else {
+            per_ray(hits);
+            return;
+        };
+        let (slope, h_len, t_end, s_end) = (&k.slope, &k.h_len, &k.t_end, &k.s_end);
+        let dw = dirs[order[k.widest] as usize];
+        let hw = (dw[0] * dw[0] + dw[1] * dw[1]).sqrt();
+        let u = [dw[0] / hw, dw[1] / hw];
+        for i in 0..n {
+            let d = dirs[order[i] as usize];
+            if (u[0] * d[1] - u[1] * d[0]).abs() > 1e-6 * h_len[i] {
+                per_ray(hits);
+                return;
+            }
+        }
+        let mut best: [Option<Hit>; COLUMN_MAX_RAYS] = [None; COLUMN_MAX_RAYS];
+        let mut active: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let s_far = k.s_far;
+        self.walk_2d(o, u, s_far, |c, s_exit| {
+            let (a, e) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+            for &id in &self.items[a..e] {
+                if !seen.first_visit(id) {
+                    continue;
+                }
+                let Some((m_lo, m_hi)) = self.column_slopes(id as usize, o, u) else {
+                    continue;
+                };
+                let i0 = slope[..n].partition_point(|&m| m < m_lo);
+                let i1 = slope[..n].partition_point(|&m| m <= m_hi);
+                if i0 >= i1 {
+                    continue;
+                }
+                let run =
+                    (if i1 == 64 { u64::MAX } else { (1u64 << i1) - 1 }) & !((1u64 << i0) - 1);
+                let mut m = run & active;
+                while m != 0 {
+                    let i = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let d = dirs[order[i] as usize];
+                    let limit = best[i].map_or(t_end[i], |h| h.t_m);
+                    if let Some((t, nrm)) = self.hit_prim(id as usize, o, d, t_min, limit) {
+                        best[i] = Some(Hit {
+                            t_m: t,
+                            normal: nrm,
+                            material: self.mats[id as usize],
+                        });
+                    }
+                }
+            }
+            let mut m = active;
+            while m != 0 {
+                let i = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let s_stop = best[i].map_or(s_end[i], |h| h.t_m * h_len[i]).min(s_end[i]);
+                if s_stop <= s_exit - 1e-3 {
+                    active &= !(1u64 << i);
+                }
+            }
+            active != 0
+        });
+        for i in 0..n {
+            let j = order[i] as usize;
+            let mut b = best[i];
+            if !k.t_floor[i].is_nan() {
+                // As Grid::finish_ground.
+                let t_stop = b.map_or(t_max, |h| h.t_m).min(k.t_floor[i]);
+                self.march_ground(
+                    o,
+                    dirs[j],
+                    t_min,
+                    k.t_kerb[i],
+                    t_stop,
+                    k.t_floor[i],
+                    t_max,
+                    true,
+                    &mut b,
+                );
+            }
+            hits[j] = b;
+        }
+    }
+
+    /// The 2-D DDA over the grid cells along `o + s·u` (`u` the horizontal part of a
+    /// direction; `s` is then the ray parameter) for `0 ≤ s ≤ s_far`, clipped to the grid:
+    /// `visit(cell index, s at the cell's far edge)` in order until it returns `false`.
+    fn walk_2d(
+        &self,
+        o: [f32; 3],
+        u: [f32; 2],
+        s_far: f32,
+        mut visit: impl FnMut(usize, f32) -> bool,
+    ) {
+        let lo = self.origin;
+        let hi = [
+            lo[0] + self.nx as f32 * self.cell,
+            lo[1] + self.ny as f32 * self.cell,
+        ];
+        let inv = [1.0 / u[0], 1.0 / u[1]];
+        let (mut s0, mut s1) = (0.0f32, s_far);
+        for k in 0..2 {
+            if u[k].abs() < 1e-9 {
+                if o[k] < lo[k] || o[k] > hi[k] {
+                    return;
+                }
+            } else {
+                let (mut a, mut b) = ((lo[k] - o[k]) * inv[k], (hi[k] - o[k]) * inv[k]);
+                if a > b {
+                    std::mem::swap(&mut a, &mut b);
+                }
+                s0 = s0.max(a);
+                s1 = s1.min(b);
+            }
+        }
+        if s0 > s1 {
+            return;
+        }
+        let p = [o[0] + u[0] * s0, o[1] + u[1] * s0];
+        let mut ix = (((p[0] - lo[0]) / self.cell) as isize).clamp(0, self.nx as isize - 1);
+        let mut iy = (((p[1] - lo[1]) / self.cell) as isize).clamp(0, self.ny as isize - 1);
+        let step = [
+            if u[0] >= 0.0 { 1isize } else { -1 },
+            if u[1] >= 0.0 { 1isize } else { -1 },
+        ];
+        let next_boundary = |i: isize, k: usize| -> f32 {
+            if u[k].abs() < 1e-9 {
+                return f32::INFINITY;
+            }
+            let edge = lo[k] + (i + if step[k] > 0 { 1 } else { 0 }) as f32 * self.cell;
+            (edge - o[k]) * inv[k]
+        };
+        let mut s_next = [next_boundary(ix, 0), next_boundary(iy, 1)];
+        let delta = [0, 1].map(|k| {
+            if u[k].abs() < 1e-9 {
+                f32::INFINITY
+            } else {
+                self.cell * inv[k].abs()
+            }
+        });
+        loop {
+            let s_exit = s_next[0].min(s_next[1]);
+            if !visit(iy as usize * self.nx + ix as usize, s_exit) || s_exit >= s1 {
+                return;
+            }
+            if s_next[0] < s_next[1] {
+                ix += step[0];
+                s_next[0] += delta[0];
+                if ix < 0 || ix >= self.nx as isize {
+                    return;
+                }
+            } else {
+                iy += step[1];
+                s_next[1] += delta[1];
+                if iy < 0 || iy >= self.ny as isize {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// The slopes `d_z / |d_xy|` of the rays along the horizontal direction `u` from `o` that
+    /// can meet primitive `id` (see [`Grid::cast_column`]), or `None` if none can.
+    #[inline]
+    fn column_slopes(&self, id: usize, o: [f32; 3], u: [f32; 2]) -> Option<(f32, f32)> {
+        let margin = |s: f32| 1e-3 + 1e-4 * s.abs();
+        let (sa, sb, z_lo, z_hi) = match self.prims[id] {
+            Prim::Wall { a, b, z0, z1 } => {
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let len = (e[0] * e[0] + e[1] * e[1]).sqrt();
+                let den = u[0] * e[1] - u[1] * e[0];
+                if den.is_nan() || den.abs() <= 0.02 * len {
+                    // Nearly parallel (or degenerate): every ray may meet it.
+                    (0.0, f32::INFINITY, z0, z1)
+                } else {
+                    let w = [a[0] - o[0], a[1] - o[1]];
+                    let s = (w[0] * e[1] - w[1] * e[0]) / den;
+                    let q = (w[0] * u[1] - w[1] * u[0]) / den;
+                    let mq = margin(s) / len;
+                    if q < -mq || q > 1.0 + mq {
+                        return None;
+                    }
+                    (s, s, z0, z1)
+                }
+            }
+            Prim::Cyl { c, r, z0, z1 } => {
+                let w = [c[0] - o[0], c[1] - o[1]];
+                let sc = w[0] * u[0] + w[1] * u[1];
+                let off = u[0] * w[1] - u[1] * w[0];
+                if off.abs() > r + margin(sc) {
+                    return None;
+                }
+                (sc - r, sc + r, z0, z1)
+            }
+            Prim::Sph { c, r } => {
+                let w = [c[0] - o[0], c[1] - o[1]];
+                let sc = w[0] * u[0] + w[1] * u[1];
+                let off = u[0] * w[1] - u[1] * w[0];
+                if off.abs() > r + margin(sc) {
+                    return None;
+                }
+                (sc - r, sc + r, c[2] - r, c[2] + r)
+            }
+            Prim::Roof { z, lo, hi, .. } => {
+                let (mut s0, mut s1) = (f32::NEG_INFINITY, f32::INFINITY);
+                for k in 0..2 {
+                    let (l, h) = (lo[k] - 1e-3, hi[k] + 1e-3);
+                    if u[k].abs() < 1e-9 {
+                        if o[k] < l || o[k] > h {
+                            return None;
+                        }
+                    } else {
+                        let (mut a, mut b) = ((l - o[k]) / u[k], (h - o[k]) / u[k]);
+                        if a > b {
+                            std::mem::swap(&mut a, &mut b);
+                        }
+                        s0 = s0.max(a);
+                        s1 = s1.min(b);
+                    }
+                }
+                if s0 > s1 {
+                    return None;
+                }
+                (s0, s1, z, z)
+            }
+        };
+        let sb = sb + margin(sb);
+        if sb < 0.0 {
+            return None;
+        }
+        let sa = (sa - margin(sa)).max(0.0);
+        let (dl, dh) = (z_lo - o[2], z_hi - o[2]);
+        // (z − o_z)/s is monotone in s for fixed z: the extremes lie at the ends.
+        let m_lo = if sa < 1e-3 {
+            if dl < 0.0 {
+                f32::NEG_INFINITY
+            } else {
+                dl / sb
+            }
+        } else {
+            (dl / sa).min(dl / sb)
+        };
+        let m_hi = if sa < 1e-3 {
+            if dh > 0.0 {
+                f32::INFINITY
+            } else {
+                dh / sb
+            }
+        } else {
+            (dh / sa).max(dh / sb)
+        };
+        Some((
+            m_lo - 1e-5 * (1.0 + m_lo.abs()),
+            m_hi + 1e-5 * (1.0 + m_hi.abs()),
+        ))
     }
 
     fn march_objects(
@@ -309,63 +844,8 @@ impl Grid {
         t_end: f32,
         best: &mut Option<Hit>,
     ) {
-        let inv = [1.0 / d[0], 1.0 / d[1]];
-        // Clip to the grid box.
-        let lo = self.origin;
-        let hi = [
-            lo[0] + self.nx as f32 * self.cell,
-            lo[1] + self.ny as f32 * self.cell,
-        ];
-        let (mut t0, mut t1) = (0.0f32, t_end);
-        for k in 0..2 {
-            if d[k].abs() < 1e-9 {
-                if o[k] < lo[k] || o[k] > hi[k] {
-                    return;
-                }
-            } else {
-                let (mut a, mut b) = ((lo[k] - o[k]) * inv[k], (hi[k] - o[k]) * inv[k]);
-                if a > b {
-                    std::mem::swap(&mut a, &mut b);
-                }
-                t0 = t0.max(a);
-                t1 = t1.min(b);
-            }
-        }
-        if t0 > t1 {
-            return;
-        }
-        let p = [o[0] + d[0] * t0, o[1] + d[1] * t0];
-        let mut ix = (((p[0] - lo[0]) / self.cell) as isize).clamp(0, self.nx as isize - 1);
-        let mut iy = (((p[1] - lo[1]) / self.cell) as isize).clamp(0, self.ny as isize - 1);
-        let step = [
-            if d[0] >= 0.0 { 1isize } else { -1 },
-            if d[1] >= 0.0 { 1isize } else { -1 },
-        ];
-        let next_boundary = |i: isize, k: usize| -> f32 {
-            let edge = lo[k] + (i + if step[k] > 0 { 1 } else { 0 }) as f32 * self.cell;
-            if d[k].abs() < 1e-9 {
-                f32::INFINITY
-            } else {
-                (edge - o[k]) * inv[k]
-            }
-        };
-        let mut t_next = [next_boundary(ix, 0), next_boundary(iy, 1)];
-        let delta = [
-            if d[0].abs() < 1e-9 {
-                f32::INFINITY
-            } else {
-                self.cell * inv[0].abs()
-            },
-            if d[1].abs() < 1e-9 {
-                f32::INFINITY
-            } else {
-                self.cell * inv[1].abs()
-            },
-        ];
-        loop {
-            let c = iy as usize * self.nx + ix as usize;
+        self.walk_2d(o, [d[0], d[1]], t_end, |c, t_exit| {
             let (s, e) = (self.starts[c] as usize, self.starts[c + 1] as usize);
-            let t_exit = t_next[0].min(t_next[1]);
             for &id in &self.items[s..e] {
                 let limit = best.map_or(t_end, |h| h.t_m);
                 if let Some((t, n)) = self.hit_prim(id as usize, o, d, t_min, limit) {
@@ -376,23 +856,8 @@ impl Grid {
                     });
                 }
             }
-            if best.is_some_and(|h| h.t_m <= t_exit) || t_exit >= t1 {
-                return;
-            }
-            if t_next[0] < t_next[1] {
-                ix += step[0];
-                t_next[0] += delta[0];
-                if ix < 0 || ix >= self.nx as isize {
-                    return;
-                }
-            } else {
-                iy += step[1];
-                t_next[1] += delta[1];
-                if iy < 0 || iy >= self.ny as isize {
-                    return;
-                }
-            }
-        }
+            !best.is_some_and(|h| h.t_m <= t_exit)
+        });
     }
 
     #[inline]
@@ -432,7 +897,7 @@ impl Grid {
                 }
                 Some((t, n))
             }
-            Prim::Roof { start, len, z } => {
+            Prim::Roof { start, len, z, .. } => {
                 if d[2].abs() < 1e-9 {
                     return None;
                 }
@@ -506,8 +971,10 @@ impl Grid {
         if ix < 0 || iy < 0 || ix >= self.g_nx as isize || iy >= self.g_ny as isize {
             return self.g_outside;
         }
-        Material::from_index(self.g_cells[iy as usize * self.g_nx + ix as usize])
-            .unwrap_or(self.g_outside)
+        let (ix, iy) = (ix as usize, iy as usize);
+        let i =
+            ((iy / TILE) * self.g_tnx + ix / TILE) * TILE * TILE + (iy % TILE) * TILE + ix % TILE;
+        Material::from_index(self.g_cells[i]).unwrap_or(self.g_outside)
     }
 
     fn height(&self, m: Material) -> f32 {
@@ -522,8 +989,8 @@ impl Grid {
     /// kerb-height crossing (`p`, at `t_start`) to the floor or `t_stop` lies in uniform
     /// ground blocks of one material at height 0: `Some(hit at the floor if t_floor ≤
     /// t_stop)`; `None` when the cell walk must decide (mixed or raised blocks, the edge of
-    /// the raster, more than four blocks, or a floor point within [`EDGE_MARGIN_M`] of a cell
-    /// edge, where the walk's rounding may see a kerb face). In uniform blocks the walk
+    /// the raster, more than [`GROUND_MAX_BLOCKS`] blocks, or a floor point within
+    /// [`EDGE_MARGIN_M`] of a cell edge, where the walk's rounding may see a kerb face). In uniform blocks the walk
     /// meets no kerb face and stops in the cell that holds the floor point, so both give the
     /// same hit; the cells it may visit lie in the index box of the two ends widened by one
     /// cell, which is what is tested.
@@ -539,12 +1006,26 @@ impl Grid {
         if t_start > t_floor {
             return None;
         }
-        let c = self.g_cell;
-        let t_end = t_floor.min(t_stop);
-        let q = [o[0] + d[0] * t_end, o[1] + d[1] * t_end];
-        let cell = |v: f32, k: usize| ((v - self.g_origin[k]) / c).floor();
-        let (x0, x1) = (cell(p[0], 0), cell(q[0], 0));
-        let (y0, y1) = (cell(p[1], 1), cell(q[1], 1));
+        // Raster coordinates (cells) of the floor point, the kerb crossing and the end.
+        let ic = self.g_inv_cell;
+        let f = [o[0] + d[0] * t_floor, o[1] + d[1] * t_floor];
+        let uf = [
+            (f[0] - self.g_origin[0]) * ic,
+            (f[1] - self.g_origin[1]) * ic,
+        ];
+        let (x0, y0) = (
+            floor_f32((p[0] - self.g_origin[0]) * ic),
+            floor_f32((p[1] - self.g_origin[1]) * ic),
+        );
+        let (x1, y1) = if t_stop >= t_floor {
+            (floor_f32(uf[0]), floor_f32(uf[1]))
+        } else {
+            let q = [o[0] + d[0] * t_stop, o[1] + d[1] * t_stop];
+            (
+                floor_f32((q[0] - self.g_origin[0]) * ic),
+                floor_f32((q[1] - self.g_origin[1]) * ic),
+            )
+        };
         let (lx, hx) = (x0.min(x1) - 1.0, x0.max(x1) + 1.0);
         let (ly, hy) = (y0.min(y1) - 1.0, y0.max(y1) + 1.0);
         let b = GROUND_BLOCK as f32;
@@ -554,7 +1035,7 @@ impl Grid {
         }
         let (bx0, bx1) = ((lx / b) as usize, (hx / b) as usize);
         let (by0, by1) = ((ly / b) as usize, (hy / b) as usize);
-        if (bx1 - bx0 + 1) * (by1 - by0 + 1) > 4 {
+        if (bx1 - bx0 + 1) * (by1 - by0 + 1) > GROUND_MAX_BLOCKS {
             return None;
         }
         let m = self.g_blocks[by0 * self.g_bnx + bx0];
@@ -570,11 +1051,9 @@ impl Grid {
         }
         // The floor point away from cell edges: every cell the walk enters before the floor
         // cell is entered well above the floor.
-        let f = [o[0] + d[0] * t_floor, o[1] + d[1] * t_floor];
-        let margin = EDGE_MARGIN_M / c;
-        for k in 0..2 {
-            let u = (f[k] - self.g_origin[k]) / c;
-            let frac = u - u.floor();
+        let margin = EDGE_MARGIN_M * ic;
+        for u in uf {
+            let frac = u - floor_f32(u);
             if frac < margin || frac > 1.0 - margin {
                 return None;
             }
@@ -587,8 +1066,8 @@ impl Grid {
         }))
     }
 
-    /// The ground between the ray's kerb-height crossing and `t_stop` (the floor or the
-    /// nearest object): raster cells walked by a DDA; sidewalk tops at the kerb height, kerb
+    /// The ground between the ray's kerb-height crossing `t_start` ([`Grid::kerb_crossing`])
+    /// and `t_stop` (the floor or the nearest object): raster cells walked by a DDA; sidewalk tops at the kerb height, kerb
     /// faces where the ray enters a raised cell below its top.
     #[allow(clippy::too_many_arguments)]
     fn march_ground(
@@ -596,6 +1075,7 @@ impl Grid {
         o: [f32; 3],
         d: [f32; 3],
         t_min: f32,
+        t_start: f32,
         t_stop: f32,
         t_floor: f32,
         t_max: f32,
@@ -603,7 +1083,6 @@ impl Grid {
         best: &mut Option<Hit>,
     ) {
         let up = [0.0, 0.0, 1.0];
-        let t_start = ((o[2] - self.g_kerb) / -d[2]).max(t_min).max(0.0);
         if t_start > t_stop || t_floor > t_max {
             return;
         }
@@ -618,8 +1097,8 @@ impl Grid {
             }
             return;
         }
-        let mut ix = ((p[0] - self.g_origin[0]) / c).floor() as isize;
-        let mut iy = ((p[1] - self.g_origin[1]) / c).floor() as isize;
+        let mut ix = floor_f32((p[0] - self.g_origin[0]) / c) as isize;
+        let mut iy = floor_f32((p[1] - self.g_origin[1]) / c) as isize;
         let step = [
             if d[0] >= 0.0 { 1isize } else { -1 },
             if d[1] >= 0.0 { 1isize } else { -1 },

@@ -11,6 +11,10 @@
 //!   at a frequency incommensurate with the rotation, so successive frames fill the field of
 //!   view), 70 m range.
 //!
+//! A spinning pattern is cast one azimuth column at a time ([`Grid::cast_column`]: one 2-D
+//! grid walk per column, each primitive tested only against the beams whose elevation can
+//! reach it), with the hits of casting ray by ray; any other pattern ray by ray.
+//!
 //! Noise ([`Noise`]): Gaussian range noise, a base dropout probability that grows with the
 //! square of range, near-total dropout on water, and a minimum range (the vehicle body). The
 //! random numbers come from a counter-based generator (SplitMix64 of seed, frame and ray
@@ -259,6 +263,9 @@ pub struct Lidar {
     grid: Grid,
     /// The rays of a repeating pattern, computed once.
     fixed_rays: Option<Vec<([f32; 3], u16)>>,
+    /// A spinning pattern's beams by ascending elevation (the slot order of
+    /// [`Grid::cast_column`]); `None` casts ray by ray.
+    column_order: Option<Vec<u8>>,
     /// Scan pattern.
     pub pattern: Pattern,
     /// Noise model.
@@ -266,6 +273,7 @@ pub struct Lidar {
 }
 
 /// One return of one ray.
+#[derive(Clone, Copy)]
 struct Return {
     p: [f32; 3],
     intensity: f32,
@@ -296,6 +304,23 @@ pub const INTENSITY_SPREAD: f64 = 0.3;
 /// beyond (more primitives tested per cell).
 pub const GRID_CELL_M: f64 = 4.0;
 
+/// The beams of a spinning pattern by ascending elevation, when it has at most
+/// [`grid::COLUMN_MAX_RAYS`] beams of finite elevation (else `None`: ray by ray).
+fn column_order(pattern: &Pattern) -> Option<Vec<u8>> {
+    let Pattern::Spinning { elevations_deg, .. } = *pattern else {
+        return None;
+    };
+    if elevations_deg.is_empty()
+        || elevations_deg.len() > grid::COLUMN_MAX_RAYS
+        || elevations_deg.iter().any(|e| !e.is_finite())
+    {
+        return None;
+    }
+    let mut order: Vec<u8> = (0..elevations_deg.len() as u8).collect();
+    order.sort_by(|&a, &b| elevations_deg[a as usize].total_cmp(&elevations_deg[b as usize]));
+    Some(order)
+}
+
 impl Lidar {
     /// A LiDAR in `world` (builds the grid: O(primitives)).
     pub fn new(world: &World3d, pattern: Pattern, noise: Noise) -> Lidar {
@@ -308,6 +333,7 @@ impl Lidar {
         Lidar {
             grid: Grid::new(world, cell_m),
             fixed_rays,
+            column_order: column_order(&pattern),
             pattern,
             noise,
         }
@@ -319,7 +345,9 @@ impl Lidar {
     }
 
     /// Casts frame `frame` from `pose`; `seed` drives noise and dropouts. Parallel over rays
-    /// (rayon); deterministic for equal inputs.
+    /// (rayon); deterministic for equal inputs. A spinning pattern of at most
+    /// [`grid::COLUMN_MAX_RAYS`] beams is cast one azimuth column at a time
+    /// ([`Grid::cast_column`]), any other ray by ray ([`Grid::cast`]).
     pub fn scan(&self, pose: &SensorPose, frame: u64, seed: u64) -> Scan {
         let frame_rays;
         let rays = match &self.fixed_rays {
@@ -332,62 +360,51 @@ impl Lidar {
         let (s, c) = (pose.yaw_rad.sin() as f32, pose.yaw_rad.cos() as f32);
         let o = pose.position_m.map(|v| v as f32);
         let max_r = self.pattern.max_range_m() as f32;
-        let nz = self.noise;
         let base = splitmix(seed ^ splitmix(frame));
-        let results: Vec<Option<Return>> = rays
-            .par_iter()
-            .enumerate()
-            .with_min_len(2048)
-            .map(|(k, &(ds, ring))| {
-                let d = [c * ds[0] - s * ds[1], s * ds[0] + c * ds[1], ds[2]];
-                let hit = self.grid.cast(o, d, 1e-3, max_r)?;
-                let r0 = splitmix(base ^ (k as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93));
-                let r1 = splitmix(r0);
-                let r2 = splitmix(r1);
-                let r3 = splitmix(r2);
-                let frac = hit.t_m / max_r;
-                let mut p_drop = nz.dropout + nz.dropout_at_max_range * f64::from(frac * frac);
-                if hit.material == Material::Water {
-                    p_drop = p_drop.max(nz.water_dropout);
-                }
-                if f64::from(unit(r0)) < p_drop {
-                    return None;
-                }
-                // Box–Muller: two independent normal draws, for the range and the intensity.
-                let (u1, u2) = (unit(r1).max(1e-7), unit(r2));
-                let rad = (-2.0 * u1.ln()).sqrt();
-                let (sin2, cos2) = (std::f32::consts::TAU * u2).sin_cos();
-                let (g, g2) = (rad * cos2, rad * sin2);
-                // A loose ground layer (grass blades, clods) returns from anywhere between the
-                // soil and its top: the ray stops earlier by height / |d_z|.
-                let rough = hit.material.roughness_m() * nz.roughness_scale as f32;
-                let t_hit = if rough > 0.0 && hit.normal[2] > 0.9 && d[2] < -1e-3 {
-                    (hit.t_m - rough * unit(r3) / -d[2]).max(0.5 * hit.t_m)
-                } else {
-                    hit.t_m
-                };
-                let r = t_hit + nz.range_sigma_m as f32 * g;
-                if r < nz.min_range_m as f32 || r >= max_r {
-                    return None;
-                }
-                let cos =
-                    (hit.normal[0] * d[0] + hit.normal[1] * d[1] + hit.normal[2] * d[2]).abs();
-                // KITTI intensities depend little on incidence (a mild falloff) and vary
-                // much within a surface class (texture, wetness, paint): a multiplicative
-                // spread of 30 % (the road ahead in KITTI seq 00 spans 0.07–0.34 around its
-                // median 0.26, 10–90 %).
-                let refl = (hit.material.reflectance()
-                    * (0.8 + 0.2 * cos)
-                    * (1.0 + nz.intensity_spread as f32 * g2))
-                    .clamp(0.0, 1.0);
-                Some(Return {
-                    p: [ds[0] * r, ds[1] * r, ds[2] * r],
-                    intensity: refl,
-                    ring,
-                    material: hit.material,
+        let rotate = |ds: [f32; 3]| [c * ds[0] - s * ds[1], s * ds[0] + c * ds[1], ds[2]];
+        let results: Vec<Option<Return>> = match &self.column_order {
+            Some(order)
+                if self.fixed_rays.is_some()
+                    && !order.is_empty()
+                    && rays.len() % order.len() == 0 =>
+            {
+                let nb = order.len();
+                let mut results: Vec<Option<Return>> = vec![None; rays.len()];
+                results
+                    .par_chunks_mut(nb)
+                    .zip(rays.par_chunks(nb))
+                    .enumerate()
+                    .with_min_len(16)
+                    .for_each_init(
+                        || (grid::ColumnScratch::default(), Vec::new(), Vec::new()),
+                        |(scratch, dirs, hits), (col, (out, chunk))| {
+                            dirs.clear();
+                            dirs.extend(chunk.iter().map(|&(ds, _)| rotate(ds)));
+                            hits.clear();
+                            hits.resize(nb, None);
+                            self.grid
+                                .cast_column(o, dirs, order, 1e-3, max_r, scratch, hits);
+                            for (j, slot) in out.iter_mut().enumerate() {
+                                let (ds, ring) = chunk[j];
+                                *slot = hits[j].and_then(|h| {
+                                    self.ret(base, col * nb + j, ds, ring, dirs[j], h, max_r)
+                                });
+                            }
+                        },
+                    );
+                results
+            }
+            _ => rays
+                .par_iter()
+                .enumerate()
+                .with_min_len(2048)
+                .map(|(k, &(ds, ring))| {
+                    let d = rotate(ds);
+                    let hit = self.grid.cast(o, d, 1e-3, max_r)?;
+                    self.ret(base, k, ds, ring, d, hit, max_r)
                 })
-            })
-            .collect();
+                .collect(),
+        };
         let mut out = Scan {
             rays: rays.len(),
             ..Scan::default()
@@ -406,6 +423,67 @@ impl Lidar {
             out.label.push(r.material.label());
         }
         out
+    }
+
+    /// The return of ray `k` (sensor-frame direction `ds`, world direction `d`) that hit
+    /// `hit`: dropouts, range noise, the loose ground layer, intensity.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn ret(
+        &self,
+        base: u64,
+        k: usize,
+        ds: [f32; 3],
+        ring: u16,
+        d: [f32; 3],
+        hit: Hit,
+        max_r: f32,
+    ) -> Option<Return> {
+        let nz = self.noise;
+        let r0 = splitmix(base ^ (k as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93));
+        let r1 = splitmix(r0);
+        let r2 = splitmix(r1);
+        let r3 = splitmix(r2);
+        let frac = hit.t_m / max_r;
+        let mut p_drop = nz.dropout + nz.dropout_at_max_range * f64::from(frac * frac);
+        if hit.material == Material::Water {
+            p_drop = p_drop.max(nz.water_dropout);
+        }
+        if f64::from(unit(r0)) < p_drop {
+            return None;
+        }
+        // Box–Muller: two independent normal draws, for the range and the intensity.
+        let (u1, u2) = (unit(r1).max(1e-7), unit(r2));
+        let rad = (-2.0 * u1.ln()).sqrt();
+        let (sin2, cos2) = (std::f32::consts::TAU * u2).sin_cos();
+        let (g, g2) = (rad * cos2, rad * sin2);
+        // A loose ground layer (grass blades, clods) returns from anywhere between the
+        // soil and its top: the ray stops earlier by height / |d_z|.
+        let rough = hit.material.roughness_m() * nz.roughness_scale as f32;
+        let t_hit = if rough > 0.0 && hit.normal[2] > 0.9 && d[2] < -1e-3 {
+            (hit.t_m - rough * unit(r3) / -d[2]).max(0.5 * hit.t_m)
+        } else {
+            hit.t_m
+        };
+        let r = t_hit + nz.range_sigma_m as f32 * g;
+        if r < nz.min_range_m as f32 || r >= max_r {
+            return None;
+        }
+        let cos = (hit.normal[0] * d[0] + hit.normal[1] * d[1] + hit.normal[2] * d[2]).abs();
+        // KITTI intensities depend little on incidence (a mild falloff) and vary
+        // much within a surface class (texture, wetness, paint): a multiplicative
+        // spread of 30 % (the road ahead in KITTI seq 00 spans 0.07–0.34 around its
+        // median 0.26, 10–90 %).
+        let refl = (hit.material.reflectance()
+            * (0.8 + 0.2 * cos)
+            * (1.0 + nz.intensity_spread as f32 * g2))
+            .clamp(0.0, 1.0);
+        Some(Return {
+            p: [ds[0] * r, ds[1] * r, ds[2] * r],
+            intensity: refl,
+            ring,
+            material: hit.material,
+        })
     }
 }
 

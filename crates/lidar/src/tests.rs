@@ -249,6 +249,12 @@ fn patchwork() -> world3d::World3d {
         .paint_ring(&square(-20.0, 4.0, 14.0), Material::Sidewalk, &[]);
     b.ground_mut()
         .paint_ring(&square(8.1, 9.9, 3.1), Material::Sidewalk, &[]);
+    box_and_post(&mut b);
+    b.build()
+}
+
+/// A 4 × 5 × 6 m box and a post of radius 0.3 m, 4 m tall.
+fn box_and_post(b: &mut SceneBuilder) {
     b.aabb([12.0, -3.0, 16.0, 2.0], 0.0, 6.0, Material::Building);
     b.push(Primitive::Cylinder {
         center: [-4.0, -2.0],
@@ -257,7 +263,6 @@ fn patchwork() -> world3d::World3d {
         z1_m: 4.0,
         material: Material::Trunk,
     });
-    b.build()
 }
 
 #[test]
@@ -301,15 +306,7 @@ proptest! {
 fn the_uniform_ground_shortcut_matches_the_walk_in_a_city() {
     // The procedural street furniture of a synthetic grid city: carriageways, sidewalks,
     // lawns, buildings, trees; every HDL-64E ray from poses along the roads.
-    let graph = roadgraph::synthetic::grid(3, 3, 60.0);
-    let w = world3d::from_osm(
-        &graph,
-        &Default::default(),
-        &world3d::WorldParams::default(),
-        3,
-        &|p| p,
-    )
-    .unwrap();
+    let (graph, w) = grid_city();
     let g = Grid::new(&w, GRID_CELL_M);
     let rays = Pattern::kitti_hdl64e().rays(0);
     let mut differ = 0usize;
@@ -321,6 +318,205 @@ fn the_uniform_ground_shortcut_matches_the_walk_in_a_city() {
             let d = [c * ds[0] - s * ds[1], s * ds[0] + c * ds[1], ds[2]];
             differ += usize::from(g.cast(o, d, 1e-3, 120.0) != g.cast_walking(o, d, 1e-3, 120.0));
         }
+    }
+    assert_eq!(differ, 0);
+}
+
+/// The hits of every HDL-64E column from `o` at heading `yaw` in `g`, by
+/// [`Grid::cast_column`] and ray by ray; returns the number of rays whose hits differ.
+fn column_vs_rays(g: &Grid, o: [f32; 3], yaw: f32) -> usize {
+    let rays = Pattern::kitti_hdl64e().rays(0);
+    let order = column_order(&Pattern::kitti_hdl64e()).unwrap();
+    let (s, c) = yaw.sin_cos();
+    let mut scratch = grid::ColumnScratch::default();
+    let mut differ = 0;
+    for chunk in rays.chunks(64) {
+        let dirs: Vec<[f32; 3]> = chunk
+            .iter()
+            .map(|&(ds, _)| [c * ds[0] - s * ds[1], s * ds[0] + c * ds[1], ds[2]])
+            .collect();
+        let mut hits = vec![None; 64];
+        g.cast_column(o, &dirs, &order, 1e-3, 120.0, &mut scratch, &mut hits);
+        for (d, h) in dirs.iter().zip(&hits) {
+            let want = g.cast(o, *d, 1e-3, 120.0);
+            if *h != want {
+                differ += 1;
+                eprintln!("{o:?} {d:?}: column {h:?}, ray {want:?}");
+            }
+        }
+    }
+    differ
+}
+
+/// A synthetic 3 × 3 grid city (60 m blocks) and its world with procedural furniture.
+fn grid_city() -> (roadgraph::RoadGraph, world3d::World3d) {
+    let graph = roadgraph::synthetic::grid(3, 3, 60.0);
+    let w = world3d::from_osm(
+        &graph,
+        &Default::default(),
+        &world3d::WorldParams::default(),
+        3,
+        &|p| p,
+    )
+    .unwrap();
+    (graph, w)
+}
+
+#[test]
+fn columns_give_the_rays_hits_in_a_city() {
+    let (graph, w) = grid_city();
+    let g = Grid::new(&w, GRID_CELL_M);
+    let mut differ = 0;
+    for (i, e) in graph.edges.iter().enumerate().take(8) {
+        let p = e.geometry[e.geometry.len() / 3];
+        let o = [p[0] as f32 - 0.73, p[1] as f32 + 0.41, 1.73];
+        differ += column_vs_rays(&g, o, 0.37 * i as f32);
+    }
+    assert_eq!(differ, 0);
+}
+
+/// A road with a low shed under the sensor's height (its roof is seen from above), a tall
+/// box, a crown, a post, a thin wall nearly along the x axis and a sidewalk square.
+fn furnished() -> SceneBuilder {
+    let mut b = flat(Material::Road);
+    b.aabb([-12.0, 6.0, -9.0, 9.0], 0.0, 1.2, Material::Building);
+    box_and_post(&mut b);
+    b.push(Primitive::Sphere {
+        center: [6.0, 6.0, 4.0],
+        radius_m: 2.5,
+        material: Material::Canopy,
+    });
+    b.push(Primitive::Wall {
+        a: [-40.0, -20.0],
+        b: [40.0, -19.9],
+        z0_m: 0.0,
+        z1_m: 2.0,
+        material: Material::Wall,
+    });
+    b.ground_mut().paint_ring(
+        &[
+            [-20.0, 4.0],
+            [-6.0, 4.0],
+            [-6.0, 18.0],
+            [-20.0, 18.0],
+            [-20.0, 4.0],
+        ],
+        Material::Sidewalk,
+        &[],
+    );
+    b
+}
+
+#[test]
+fn columns_give_the_rays_hits_over_boxes_posts_crowns_and_roofs() {
+    let w = furnished().build();
+    let g = Grid::new(&w, GRID_CELL_M);
+    let mut differ = 0;
+    for (o, yaw) in [
+        ([0.0f32, 0.0, 1.73], 0.0f32),
+        ([-8.1, -7.7, 1.73], 0.7),
+        ([-10.5, 4.0, 2.2], 2.0),
+        ([14.0, -0.5, 3.0], 4.1),
+        ([-30.0, -19.0, 1.5], 0.001),
+    ] {
+        differ += column_vs_rays(&g, o, yaw);
+    }
+    let w = patchwork();
+    let g = Grid::new(&w, GRID_CELL_M);
+    for (o, yaw) in [([0.0f32, 0.0, 1.73], 0.3f32), ([9.0, 11.0, 2.2], 5.0)] {
+        differ += column_vs_rays(&g, o, yaw);
+    }
+    assert_eq!(differ, 0);
+}
+
+#[test]
+fn columns_that_do_not_fit_are_cast_ray_by_ray() {
+    let w = patchwork();
+    let g = Grid::new(&w, GRID_CELL_M);
+    let o = [0.0f32, 0.0, 1.73];
+    let mut scratch = grid::ColumnScratch::default();
+    // Directions of different azimuths, and an order that does not sort the slopes.
+    let dirs = [
+        down_ray(-5.0, 10.0),
+        down_ray(-9.0, 200.0),
+        down_ray(1.0, 95.0),
+    ];
+    for order in [[0u8, 1, 2], [1, 0, 2], [2, 1, 0]] {
+        let mut hits = vec![None; 3];
+        g.cast_column(o, &dirs, &order, 1e-3, 120.0, &mut scratch, &mut hits);
+        for (d, h) in dirs.iter().zip(&hits) {
+            assert_eq!(*h, g.cast(o, *d, 1e-3, 120.0));
+        }
+    }
+    // Mismatched lengths: ray by ray.
+    let mut hits = vec![None; 3];
+    g.cast_column(o, &dirs, &[0, 1], 1e-3, 120.0, &mut scratch, &mut hits);
+    assert_eq!(hits[2], g.cast(o, dirs[2], 1e-3, 120.0));
+}
+
+#[test]
+fn column_scans_equal_ray_by_ray_scans() {
+    let (graph, w) = grid_city();
+    let by_column = Lidar::new(&w, Pattern::kitti_hdl64e(), Noise::default());
+    assert!(by_column.column_order.is_some());
+    let mut by_ray = by_column.clone();
+    by_ray.column_order = None;
+    for (i, e) in graph.edges.iter().enumerate().take(3) {
+        let p = e.geometry[0];
+        let pose = SensorPose {
+            position_m: [p[0] + 0.3, p[1] - 0.2, KITTI_SENSOR_HEIGHT_M],
+            yaw_rad: 0.9 * i as f64,
+        };
+        assert_eq!(by_column.scan(&pose, 4, 9), by_ray.scan(&pose, 4, 9));
+    }
+}
+
+proptest! {
+    /// Random columns (any origin, heading and set of elevations) over the furnished road
+    /// give the rays' hits.
+    #[test]
+    fn columns_agree_with_rays_everywhere(x in -60.0f32..60.0, y in -60.0f32..60.0,
+                                          h in 0.2f32..9.0, az in 0.0f32..360.0,
+                                          mut els in proptest::collection::vec(-60.0f32..40.0, 1..64),
+                                          t_max in 1.0f32..150.0) {
+        let g = Grid::new(&furnished().build(), GRID_CELL_M);
+        els.sort_by(f32::total_cmp);
+        let dirs: Vec<[f32; 3]> = els.iter().map(|&e| down_ray(e, az)).collect();
+        let order: Vec<u8> = (0..dirs.len() as u8).collect();
+        let mut hits = vec![None; dirs.len()];
+        g.cast_column([x, y, h], &dirs, &order, 1e-3, t_max,
+                      &mut grid::ColumnScratch::default(), &mut hits);
+        for (d, hit) in dirs.iter().zip(&hits) {
+            prop_assert_eq!(*hit, g.cast([x, y, h], *d, 1e-3, t_max));
+        }
+    }
+}
+
+proptest! {
+    /// The libm-free floor agrees with `f32::floor`.
+    #[test]
+    fn floor_f32_is_floor(v in proptest::num::f32::ANY) {
+        let (a, b) = (grid::floor_f32(v), v.floor());
+        prop_assert!(a == b || (a.is_nan() && b.is_nan()), "{} {} {}", v, a, b);
+    }
+}
+
+#[test]
+fn columns_give_the_rays_hits_in_bautzen() {
+    // The real OSM world of the speed figures (shared data; skipped when absent).
+    let Some(path) = testdata::data_file("osm/graphhopper_bautzen.osm") else {
+        return;
+    };
+    let graph = roadgraph::load(&path, &roadgraph::BuildOptions::default()).unwrap();
+    let feats =
+        roadgraph::osm::features::read(&path, roadgraph::io::Format::OsmXml, &graph.projection)
+            .unwrap();
+    let w = world3d::from_osm(&graph, &feats, &world3d::WorldParams::default(), 1, &|p| p).unwrap();
+    let g = Grid::new(&w, GRID_CELL_M);
+    let mut differ = 0;
+    for k in 0..6 {
+        let p = graph.edges[(k * 7) % graph.edges.len()].geometry[0];
+        differ += column_vs_rays(&g, [p[0] as f32, p[1] as f32, 1.73], 0.1 * k as f32);
     }
     assert_eq!(differ, 0);
 }
