@@ -598,8 +598,11 @@ impl Grid {
         }
         let mut best: [Option<Hit>; COLUMN_MAX_RAYS] = [None; COLUMN_MAX_RAYS];
         let mut active: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
-        let s_far = k.s_far;
-        self.walk_2d(o, u, s_far, |c, s_exit| {
+        // Per slot, the horizontal distance where its search may stop (its nearest hit or
+        // its end; +∞ once stopped), and the least of them.
+        let mut s_stop = *s_end;
+        let mut next_stop = s_stop[..n].iter().copied().fold(f32::INFINITY, f32::min);
+        self.walk_2d(o, u, k.s_far, |c, s_exit| {
             let (a, e) = (self.starts[c] as usize, self.starts[c + 1] as usize);
             for &id in &self.items[a..e] {
                 if !seen.first_visit(id) {
@@ -627,16 +630,21 @@ impl Grid {
                             normal: nrm,
                             material: self.mats[id as usize],
                         });
+                        s_stop[i] = s_stop[i].min(t * h_len[i]);
+                        next_stop = next_stop.min(s_stop[i]);
                     }
                 }
             }
-            let mut m = active;
-            while m != 0 {
-                let i = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let s_stop = best[i].map_or(s_end[i], |h| h.t_m * h_len[i]).min(s_end[i]);
-                if s_stop <= s_exit - 1e-3 {
-                    active &= !(1u64 << i);
+            // A slot stops after the cell whose far edge lies 1 mm beyond its stop.
+            let thr = s_exit - 1e-3;
+            if next_stop <= thr {
+                next_stop = f32::INFINITY;
+                for (i, s) in s_stop[..n].iter_mut().enumerate() {
+                    if *s <= thr {
+                        active &= !(1u64 << i);
+                        *s = f32::INFINITY;
+                    }
+                    next_stop = next_stop.min(*s);
                 }
             }
             active != 0
@@ -1126,6 +1134,8 @@ impl Grid {
         let mut t_enter = t_start;
         let mut first = true;
         let mut last_axis = 0;
+        // Where the ray reaches a cell's top, for the two heights a cell has (0 and the kerb).
+        let t_top = [(o[2] - 0.0) / -d[2], (o[2] - self.g_kerb) / -d[2]];
         // At most a few hundred cells (the part of the ray below the kerb height).
         for _ in 0..100_000 {
             let m = self.ground_at(ix, iy);
@@ -1147,7 +1157,7 @@ impl Grid {
             }
             first = false;
             let t_exit = t_next[0].min(t_next[1]);
-            let t_h = (o[2] - h) / -d[2];
+            let t_h = t_top[usize::from(m == Material::Sidewalk)];
             if t_h >= t_enter && t_h <= t_exit {
                 if t_h <= t_stop && t_h > t_min && t_h <= t_max {
                     *best = Some(Hit {
