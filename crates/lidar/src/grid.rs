@@ -99,6 +99,9 @@ pub struct Grid {
     /// Blocks of `GROUND_BLOCK` × `GROUND_BLOCK` raster cells: the material of a block whose
     /// cells all share one material at height 0, else [`MIXED`].
     g_blocks: Vec<u8>,
+    /// Per block, how many blocks from it rightwards (itself included, saturating at 255)
+    /// are uniform of its material; 0 for a [`MIXED`] block.
+    g_block_run: Vec<u8>,
     g_bnx: usize,
     g_bny: usize,
 }
@@ -247,10 +250,10 @@ const TILE: usize = 8;
 fn tiled(g: &world3d::Ground) -> Vec<u8> {
     let (tnx, tny) = (g.nx.div_ceil(TILE), g.ny.div_ceil(TILE));
     let mut t = vec![0u8; tnx * tny * TILE * TILE];
-    for iy in 0..g.ny {
-        for ix in 0..g.nx {
-            let i = ((iy / TILE) * tnx + ix / TILE) * TILE * TILE + (iy % TILE) * TILE + ix % TILE;
-            t[i] = g.cells[iy * g.nx + ix];
+    for (iy, row) in g.cells.chunks_exact(g.nx.max(1)).take(g.ny).enumerate() {
+        for (tx, part) in row.chunks(TILE).enumerate() {
+            let i = ((iy / TILE) * tnx + tx) * TILE * TILE + (iy % TILE) * TILE;
+            t[i..i + part.len()].copy_from_slice(part);
         }
     }
     t
@@ -258,12 +261,12 @@ fn tiled(g: &world3d::Ground) -> Vec<u8> {
 
 /// Side of a ground block, raster cells (8 × 0.25 m = 2 m with the default raster).
 const GROUND_BLOCK: usize = 8;
-/// Most ground blocks the uniform-ground shortcut reads for one ray (a 6 × 6 box, 12 m
-/// across with the default raster; the below-kerb stretch of a ray 1° under the horizon from
-/// the KITTI sensor height is 7 m long).
-const GROUND_MAX_BLOCKS: usize = 36;
+/// Most rows of ground blocks the uniform-ground shortcut reads for one ray (one lookup per
+/// row: 32 m with the default raster; the below-kerb stretch of a ray 1° under the horizon
+/// from the KITTI sensor height is 7 m long).
+const GROUND_MAX_BLOCK_ROWS: usize = 16;
 /// A ground block with more than one material or a raised cell.
-const MIXED: u8 = u8::MAX;
+pub(crate) const MIXED: u8 = u8::MAX;
 /// Rays whose floor point lies within this distance of a raster cell edge take the cell walk
 /// (see [`Grid::ground_uniform`]), metres.
 const EDGE_MARGIN_M: f32 = 0.01;
@@ -293,6 +296,21 @@ fn ground_blocks(g: &world3d::Ground) -> (Vec<u8>, usize, usize) {
         }
     }
     (blocks, bnx, bny)
+}
+
+/// The run lengths of a block map (see [`Grid`]'s `g_block_run`): O(blocks).
+pub(crate) fn block_runs(blocks: &[u8], bnx: usize) -> Vec<u8> {
+    let mut run = vec![0u8; blocks.len()];
+    for (b, r) in blocks.chunks(bnx.max(1)).zip(run.chunks_mut(bnx.max(1))) {
+        for bx in (0..b.len()).rev() {
+            r[bx] = match b[bx] {
+                MIXED => 0,
+                m if bx + 1 < b.len() && b[bx + 1] == m => r[bx + 1].saturating_add(1),
+                _ => 1,
+            };
+        }
+    }
+    run
 }
 
 /// `v.floor()` without the libm call that baseline x86-64 makes of it (SSE2 has no
@@ -425,6 +443,7 @@ impl Grid {
         }
         let g = &world.ground;
         let (g_blocks, g_bnx, g_bny) = ground_blocks(g);
+        let g_block_run = block_runs(&g_blocks, g_bnx);
         Grid {
             prims,
             mats,
@@ -446,6 +465,7 @@ impl Grid {
             g_kerb: g.kerb_height_m as f32,
             g_outside: g.outside,
             g_blocks,
+            g_block_run,
             g_bnx,
             g_bny,
         }
@@ -997,7 +1017,7 @@ impl Grid {
     /// kerb-height crossing (`p`, at `t_start`) to the floor or `t_stop` lies in uniform
     /// ground blocks of one material at height 0: `Some(hit at the floor if t_floor ≤
     /// t_stop)`; `None` when the cell walk must decide (mixed or raised blocks, the edge of
-    /// the raster, more than [`GROUND_MAX_BLOCKS`] blocks, or a floor point within
+    /// the raster, more than [`GROUND_MAX_BLOCK_ROWS`] rows of blocks, or a floor point within
     /// [`EDGE_MARGIN_M`] of a cell edge, where the walk's rounding may see a kerb face). In uniform blocks the walk
     /// meets no kerb face and stops in the cell that holds the floor point, so both give the
     /// same hit; the cells it may visit lie in the index box of the two ends widened by one
@@ -1043,18 +1063,18 @@ impl Grid {
         }
         let (bx0, bx1) = ((lx / b) as usize, (hx / b) as usize);
         let (by0, by1) = ((ly / b) as usize, (hy / b) as usize);
-        if (bx1 - bx0 + 1) * (by1 - by0 + 1) > GROUND_MAX_BLOCKS {
+        if by1 - by0 >= GROUND_MAX_BLOCK_ROWS {
             return None;
         }
         let m = self.g_blocks[by0 * self.g_bnx + bx0];
         if m == MIXED {
             return None;
         }
+        // Every row of the box: its first block of material m and a run covering the row.
         for by in by0..=by1 {
-            for bx in bx0..=bx1 {
-                if self.g_blocks[by * self.g_bnx + bx] != m {
-                    return None;
-                }
+            let i = by * self.g_bnx + bx0;
+            if self.g_blocks[i] != m || usize::from(self.g_block_run[i]) < bx1 - bx0 + 1 {
+                return None;
             }
         }
         // The floor point away from cell edges: every cell the walk enters before the floor

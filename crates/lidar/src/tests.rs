@@ -520,3 +520,10 @@ fn columns_give_the_rays_hits_in_bautzen() {
     }
     assert_eq!(differ, 0);
 }
+
+#[test]
+fn block_runs_count_equal_uniform_blocks_rightwards() {
+    let m = grid::MIXED;
+    let blocks = [3, 3, m, 3, 5, 5, 5, 3];
+    assert_eq!(grid::block_runs(&blocks, 4), [2, 1, 0, 1, 3, 2, 1, 1]);
+}
