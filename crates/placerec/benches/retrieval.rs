@@ -1,7 +1,12 @@
-//! Place retrieval: one LiDAR-Iris distance (the shift search over 360 columns) and one
-//! `PlaceDatabase::query` (k = 3: the 22 nearest keys re-ranked by the Iris distance) over a
-//! database of 300 synthetic places. Run: `cargo bench -p placerec --bench retrieval`.
+//! Place retrieval and verification: one LiDAR-Iris distance (coarse-aligned, and the
+//! exhaustive shift search over 360 columns), one `PlaceDatabase::query` (k = 3: the 22
+//! nearest keys re-ranked by the Iris distance) over a database of 300 synthetic places, and
+//! on simulated HDL-64E scans the descriptor, an ICP target and the verification of a true
+//! revisit and of a false match. Run: `cargo bench -p placerec --bench retrieval`.
 
+use placerec::icp::{IcpParams, Target};
+use placerec::iris::Iris;
+use placerec::verify::{assess, VerifyParams};
 use placerec::{Method, PlaceDatabase, PlaceDescriptor};
 use std::sync::{LazyLock, Mutex};
 
@@ -57,10 +62,120 @@ fn iris_distance() -> Option<(f32, f32)> {
 }
 
 #[divan::bench]
+fn iris_distance_exhaustive() -> (f32, f32) {
+    let s = &*SETUP;
+    match (&s.query, &s.other) {
+        (PlaceDescriptor::Iris(a), PlaceDescriptor::Iris(b)) => {
+            divan::black_box(a).distance_exhaustive(divan::black_box::<&Iris>(b))
+        }
+        _ => (1.0, 0.0),
+    }
+}
+
+#[divan::bench]
 fn query_k3_of_300() -> usize {
     let s = &*SETUP;
     let mut db = s.db.lock().unwrap_or_else(|e| e.into_inner());
     db.query(divan::black_box(&s.query), 3, |_| false).len()
+}
+
+/// Simulated HDL-64E scans (about 120,000 points, as in a mission) of a street with varied
+/// buildings: a revisit 1.5 m ahead and turned by 20° (ICP accepts it) and a place 60 m
+/// along the street (ICP rejects it).
+struct Scans {
+    a: Vec<[f32; 3]>,
+    revisit: Vec<[f32; 3]>,
+    elsewhere: Vec<[f32; 3]>,
+}
+
+static SCANS: LazyLock<Scans> = LazyLock::new(|| {
+    use lidar::{Lidar, Noise, Pattern, SensorPose, KITTI_SENSOR_HEIGHT_M};
+    use world3d::{Material, SceneBuilder};
+    let mut b = SceneBuilder::new([-150.0, -150.0, 150.0, 150.0], 0.25, Material::Road)
+        .expect("scene bounds");
+    let mut x = -120.0;
+    let mut k = 0u32;
+    while x < 120.0 {
+        let len = 8.0 + (k * 7 % 11) as f64;
+        let depth = 6.0 + (k * 5 % 7) as f64;
+        let h = 5.0 + (k * 3 % 9) as f64;
+        let side = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+        let y0 = side * (9.0 + (k % 3) as f64);
+        let (ya, yb) = if side > 0.0 {
+            (y0, y0 + depth)
+        } else {
+            (y0 - depth, y0)
+        };
+        b.aabb([x, ya, x + len, yb], 0.0, h, Material::Building);
+        if k.is_multiple_of(3) {
+            b.tree([x + 2.0, -side * 6.5], 2.5, 2.0);
+        }
+        x += len + 3.0 + (k % 4) as f64;
+        k += 1;
+    }
+    let w = b.build();
+    let l = Lidar::new(&w, Pattern::kitti_hdl64e(), Noise::default());
+    let pose = |x: f64, y: f64, yaw: f64| SensorPose {
+        position_m: [x, y, KITTI_SENSOR_HEIGHT_M],
+        yaw_rad: yaw,
+    };
+    let a = l.scan(&pose(0.0, 0.0, 0.0), 1, 11).points;
+    let revisit = l.scan(&pose(1.5, 0.6, 20.0f64.to_radians()), 2, 11).points;
+    let elsewhere = l.scan(&pose(60.0, 0.0, 0.0), 3, 11).points;
+    Scans {
+        a,
+        revisit,
+        elsewhere,
+    }
+});
+
+/// LiDAR-Iris of one simulated HDL-64E scan.
+#[divan::bench]
+fn iris_descriptor_sim_scan() -> PlaceDescriptor {
+    let s = &*SCANS;
+    PlaceDescriptor::compute(Method::Iris, divan::black_box(&s.a), 1.73)
+}
+
+/// An ICP target (downsampling, k-d tree, normals) of one simulated scan.
+#[divan::bench]
+fn icp_target_sim_scan() -> usize {
+    let s = &*SCANS;
+    Target::new(divan::black_box(&s.revisit), &IcpParams::default())
+        .map(|t| t.len())
+        .unwrap_or(0)
+}
+
+/// Verification of the true revisit (accepted), from the yaw guess −20°, with its target
+/// built (a candidate not in the front end's cache).
+#[divan::bench]
+fn verify_revisit_sim() -> bool {
+    let s = &*SCANS;
+    let Ok(target) = Target::new(&s.revisit, &IcpParams::default()) else {
+        return false;
+    };
+    let v = assess(
+        divan::black_box(&s.a),
+        &target,
+        -20.0f32.to_radians(),
+        &VerifyParams::default(),
+    );
+    v.map(|v| v.accepted()).unwrap_or(false)
+}
+
+/// Verification of a place 60 m away (rejected), with the target built.
+#[divan::bench]
+fn verify_elsewhere_sim() -> bool {
+    let s = &*SCANS;
+    let Ok(target) = Target::new(&s.revisit, &IcpParams::default()) else {
+        return false;
+    };
+    let v = assess(
+        divan::black_box(&s.elsewhere),
+        &target,
+        0.0,
+        &VerifyParams::default(),
+    );
+    v.map(|v| v.accepted()).unwrap_or(false)
 }
 
 fn main() {

@@ -12,7 +12,8 @@
 //! lines on `kiddo` and `nalgebra`.
 //!
 //! Method: both clouds are voxel-downsampled (centroid per voxel); target normals come from
-//! the `k` nearest neighbours (smallest eigenvector of their covariance). A neighbourhood
+//! the `k` nearest neighbours (smallest eigenvector of their covariance), each computed the
+//! first time a correspondence needs it and kept with the [`Target`]. A neighbourhood
 //! gets a normal only when it is a surface: thin (`λ_min < 0.1 λ_mid`) and two-dimensional
 //! (`λ_mid > 0.05 λ_max`). Linear neighbourhoods — on distant ground the neighbours are the
 //! points of a single scan ring — have no defined normal; their smallest eigenvector points
@@ -20,7 +21,10 @@
 //! point `p' = T p` with its nearest target point `q` (normal `n`) within a correspondence
 //! distance that shrinks over the iterations, and solves the Gauss–Newton step of
 //! `Σ w ρ(nᵀ(p' − q))` (Huber weights) for a left perturbation `ξ = (ρ, φ)`:
-//! `J = [nᵀ, (p' × n)ᵀ]`, `T ← exp(ξ) T`.
+//! `J = [nᵀ, (p' × n)ᵀ]`, `T ← exp(ξ) T`. Coarse to fine: while the distance shrinks (the
+//! first half of the iterations) every [`IcpParams::coarse_stride`]-th source point is used,
+//! then all of them; a run whose fitness is still below [`IcpParams::abandon_fitness`] when
+//! the distance reaches its end value stops there.
 //!
 //! **Information matrix**: `Λ = Σ JᵀJ / σ²` over the final inlier correspondences, with
 //! `σ` the point-to-plane RMSE (floored at 2 cm), moved to the **local** frame of the
@@ -39,6 +43,7 @@ use nalgebra::{
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::num::NonZero;
+use std::sync::OnceLock;
 
 /// Least ratio of the middle to the largest eigenvalue of a neighbourhood's covariance for
 /// it to count as a surface (below: a line, no normal).
@@ -65,6 +70,15 @@ pub struct IcpParams {
     pub inlier_m: f64,
     /// Huber threshold on the point-to-plane residual, metres.
     pub huber_m: f64,
+    /// Coarse-to-fine schedule: while the correspondence distance shrinks (the first half of
+    /// the iterations) only every `coarse_stride`-th downsampled source point is used; the
+    /// second half and the final evaluation use them all. 1: every point throughout.
+    pub coarse_stride: usize,
+    /// A run whose fitness ([`IcpResult::fitness`], at [`IcpParams::inlier_m`]) is below this
+    /// when the correspondence distance reaches its end value stops there (the remaining
+    /// iterations are local and move the fitness by a few thousandths, see
+    /// [`crate::verify::VerifyParams::abandon_fraction`]). 0: never stop early.
+    pub abandon_fitness: f64,
 }
 
 impl Default for IcpParams {
@@ -79,6 +93,8 @@ impl Default for IcpParams {
             max_correspondence_end_m: 1.0,
             inlier_m: 0.5,
             huber_m: 0.2,
+            coarse_stride: 4,
+            abandon_fitness: 0.0,
         }
     }
 }
@@ -101,6 +117,8 @@ pub struct IcpResult {
     pub iterations: usize,
     /// Whether the step fell below the tolerance before the iteration limit.
     pub converged: bool,
+    /// Whether the run stopped early for a fitness below [`IcpParams::abandon_fitness`].
+    pub abandoned: bool,
     /// Information matrix of `transform`, local frame, order (x, y, z, rotX, rotY, rotZ).
     pub information: Matrix6<f64>,
 }
@@ -179,11 +197,19 @@ pub fn downsample(points: &[[f32; 3]], voxel_m: f32, max_range_m: f32) -> Vec<[f
     out.into_iter().map(|(_, p)| p).collect()
 }
 
-/// A target cloud prepared for ICP: downsampled points, their normals and a k-d tree.
+/// A target cloud prepared for ICP: downsampled points, a k-d tree, and the points'
+/// normals, each computed the first time a correspondence needs it.
+///
+/// A normal depends only on the target (its point's `k` nearest neighbours), so computing
+/// it on demand gives the same value as computing every one up front; an ICP run pairs the
+/// source with a fraction of the target points (the source is downsampled more coarsely and
+/// overlaps the target only in part), and a kept target reuses the normals earlier runs
+/// computed.
 pub struct Target {
     points: Vec<[f32; 3]>,
-    normals: Vec<Option<Vector3<f64>>>,
+    normals: Vec<OnceLock<Option<Vector3<f64>>>>,
     tree: ImmutableKdTree<f32, 3>,
+    neighbours: NonZero<usize>,
 }
 
 impl Target {
@@ -203,48 +229,57 @@ impl Target {
             points: pts.len(),
             needed: k.max(10),
         })?;
-        let kk = NonZero::new(k).unwrap_or(NonZero::<usize>::MIN);
-        let normals = pts
-            .par_iter()
-            .map(|q| {
-                let nn = tree
-                    .query(q)
-                    .nearest_n::<SquaredEuclidean<f32>>(kk)
-                    .execute();
-                let mut mean = Vector3::zeros();
-                for r in &nn {
-                    let v = pts[r.item as usize];
-                    mean += Vector3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
-                }
-                mean /= nn.len() as f64;
-                let mut cov = Matrix3::zeros();
-                for r in &nn {
-                    let v = pts[r.item as usize];
-                    let d = Vector3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])) - mean;
-                    cov += d * d.transpose();
-                }
-                let eig = SymmetricEigen::new(cov);
-                let mut order = [0usize, 1, 2];
-                order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
-                let [imin, imid, imax] = order;
-                let (lmin, lmid, lmax) = (
-                    eig.eigenvalues[imin],
-                    eig.eigenvalues[imid],
-                    eig.eigenvalues[imax],
-                );
-                // A surface: thin (λ_min ≪ λ_mid) and two-dimensional (λ_mid comparable to
-                // λ_max). A linear neighbourhood — the points of one scan ring on distant
-                // ground, a pole — has no defined normal: its smallest eigenvector is any
-                // direction across the line and would invent constraints along it.
-                (lmax > 0.0 && lmin < 0.1 * lmid && lmid > PLANARITY_MIN * lmax)
-                    .then(|| eig.eigenvectors.column(imin).into_owned())
-            })
-            .collect();
+        let normals = (0..pts.len()).map(|_| OnceLock::new()).collect();
         Ok(Target {
             points: pts,
             normals,
             tree,
+            neighbours: NonZero::new(k).unwrap_or(NonZero::<usize>::MIN),
         })
+    }
+
+    /// The normal of target point `i` (computed on first use), `None` when its
+    /// neighbourhood is not a surface.
+    fn normal(&self, i: usize) -> Option<Vector3<f64>> {
+        *self.normals[i].get_or_init(|| self.compute_normal(i))
+    }
+
+    /// The smallest eigenvector of the covariance of point `i`'s `k` nearest neighbours,
+    /// when they form a surface.
+    fn compute_normal(&self, i: usize) -> Option<Vector3<f64>> {
+        let pts = &self.points;
+        let nn = self
+            .tree
+            .query(&pts[i])
+            .nearest_n::<SquaredEuclidean<f32>>(self.neighbours)
+            .execute();
+        let mut mean = Vector3::zeros();
+        for r in &nn {
+            let v = pts[r.item as usize];
+            mean += Vector3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
+        }
+        mean /= nn.len() as f64;
+        let mut cov = Matrix3::zeros();
+        for r in &nn {
+            let v = pts[r.item as usize];
+            let d = Vector3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])) - mean;
+            cov += d * d.transpose();
+        }
+        let eig = SymmetricEigen::new(cov);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let [imin, imid, imax] = order;
+        let (lmin, lmid, lmax) = (
+            eig.eigenvalues[imin],
+            eig.eigenvalues[imid],
+            eig.eigenvalues[imax],
+        );
+        // A surface: thin (λ_min ≪ λ_mid) and two-dimensional (λ_mid comparable to
+        // λ_max). A linear neighbourhood — the points of one scan ring on distant
+        // ground, a pole — has no defined normal: its smallest eigenvector is any
+        // direction across the line and would invent constraints along it.
+        (lmax > 0.0 && lmin < 0.1 * lmid && lmid > PLANARITY_MIN * lmax)
+            .then(|| eig.eigenvectors.column(imin).into_owned())
     }
 
     /// Number of downsampled target points.
@@ -256,6 +291,11 @@ impl Target {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+
+    /// How many normals have been computed so far (the others were not needed yet).
+    pub fn normals_computed(&self) -> usize {
+        self.normals.iter().filter(|n| n.get().is_some()).count()
+    }
 }
 
 struct Normal {
@@ -265,6 +305,8 @@ struct Normal {
     n: usize,
     /// Source points with any target point within the distance (the overlap).
     close: usize,
+    /// Source points with a target point within `inlier` (the fitness's count).
+    within: usize,
     sq: f64,
 }
 
@@ -273,6 +315,7 @@ fn accumulate(
     t: &Isometry3<f64>,
     target: &Target,
     max_d: f64,
+    inlier: f64,
     huber: Option<f64>,
 ) -> Normal {
     let zero = || Normal {
@@ -280,6 +323,7 @@ fn accumulate(
         g: Vector6::zeros(),
         n: 0,
         close: 0,
+        within: 0,
         sq: 0.0,
     };
     // Fixed chunks summed in order: the result does not depend on how rayon schedules the
@@ -296,12 +340,15 @@ fn accumulate(
                     .query(&q)
                     .nearest_one::<SquaredEuclidean<f32>>()
                     .execute();
+                if f64::from(nn.distance) <= inlier * inlier {
+                    acc.within += 1;
+                }
                 if f64::from(nn.distance) > max_d * max_d {
                     return acc;
                 }
                 acc.close += 1;
                 let i = nn.item as usize;
-                let Some(n) = target.normals[i] else {
+                let Some(n) = target.normal(i) else {
                     return acc;
                 };
                 let tq = target.points[i];
@@ -327,6 +374,7 @@ fn accumulate(
         a.g += b.g;
         a.n += b.n;
         a.close += b.close;
+        a.within += b.within;
         a.sq += b.sq;
         a
     })
@@ -354,18 +402,37 @@ pub fn icp(
             needed: 10,
         });
     }
+    // The coarse phase's subset: every `coarse_stride`-th point (a deterministic
+    // subsample of the voxel-ordered cloud), unless that leaves too few.
+    let stride = p.coarse_stride.max(1);
+    let coarse: Vec<[f32; 3]> = if stride > 1 && src.len() / stride >= 100 {
+        src.iter().step_by(stride).copied().collect()
+    } else {
+        Vec::new()
+    };
     let mut t = *init;
     let iters = p.max_iterations.max(1);
     let mut converged = false;
+    let mut abandoned = false;
     let mut done = 0;
     for it in 0..iters {
         done = it + 1;
         let f = (it as f64 / (iters as f64 / 2.0)).min(1.0);
         let max_d = p.max_correspondence_start_m
             + f * (p.max_correspondence_end_m - p.max_correspondence_start_m);
-        let acc = accumulate(&src, &t, target, max_d, Some(p.huber_m));
+        let pts = if f < 1.0 && !coarse.is_empty() {
+            &coarse
+        } else {
+            &src
+        };
+        let acc = accumulate(pts, &t, target, max_d, p.inlier_m, Some(p.huber_m));
         if acc.n < 6 {
             return Err(Error::NoCorrespondences { iteration: it });
+        }
+        if f >= 1.0 && (acc.within as f64) < p.abandon_fitness * pts.len() as f64 {
+            // The fitness at the pose this iteration started from: hopeless.
+            abandoned = true;
+            break;
         }
         let h = acc.h + Matrix6::identity() * 1e-6;
         let Some(chol) = h.cholesky() else {
@@ -384,7 +451,7 @@ pub fn icp(
             break;
         }
     }
-    let fin = accumulate(&src, &t, target, p.inlier_m, None);
+    let fin = accumulate(&src, &t, target, p.inlier_m, p.inlier_m, None);
     let rmse = if fin.n > 0 {
         (fin.sq / fin.n as f64).sqrt()
     } else {
@@ -407,6 +474,7 @@ pub fn icp(
         inliers: fin.n,
         iterations: done,
         converged,
+        abandoned,
         information,
     })
 }
@@ -481,6 +549,101 @@ mod tests {
         assert!(res.min_xy_information() > 0.0);
         let se2 = res.pose_se2();
         assert!((se2[2] - 0.12).abs() < 0.01);
+    }
+
+    /// The source of [`room`] seen from a sensor moved by `truth`.
+    fn moved(tgt: &[[f32; 3]], truth: &Isometry3<f64>) -> Vec<[f32; 3]> {
+        let inv = truth.inverse();
+        tgt.iter()
+            .map(|q| {
+                let p = inv * Point3::new(f64::from(q[0]), f64::from(q[1]), f64::from(q[2]));
+                [p.x as f32, p.y as f32, p.z as f32]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_coarse_schedule_and_lazy_normals_keep_the_alignment() {
+        let tgt = room();
+        let truth = Isometry3::from_parts(
+            Translation3::new(-1.1, 0.7, 0.02),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, -0.2),
+        );
+        let src = moved(&tgt, &truth);
+        let plain = IcpParams {
+            coarse_stride: 1,
+            ..IcpParams::default()
+        };
+        let fast = IcpParams::default();
+        assert!(fast.coarse_stride > 1);
+        let a = icp(
+            &src,
+            &Target::new(&tgt, &plain).unwrap(),
+            &Isometry3::identity(),
+            &plain,
+        )
+        .unwrap();
+        let target = Target::new(&tgt, &fast).unwrap();
+        let b = icp(&src, &target, &Isometry3::identity(), &fast).unwrap();
+        let d = a.transform.inverse() * b.transform;
+        assert!(d.translation.vector.norm() < 1e-3, "{d:?}");
+        assert!(d.rotation.angle() < 1e-4);
+        assert!((a.fitness - b.fitness).abs() < 0.01);
+        // Only the normals a correspondence needed were computed; a second run on the same
+        // target (its normals kept) gives the same result to the bit.
+        assert!(target.normals_computed() <= target.len());
+        let c = icp(&src, &target, &Isometry3::identity(), &fast).unwrap();
+        assert_eq!(b, c);
+        let fresh = icp(
+            &src,
+            &Target::new(&tgt, &fast).unwrap(),
+            &Isometry3::identity(),
+            &fast,
+        )
+        .unwrap();
+        assert_eq!(b, fresh);
+    }
+
+    #[test]
+    fn a_hopeless_alignment_is_abandoned_with_its_low_fitness() {
+        let tgt = room();
+        let target = Target::new(&tgt, &IcpParams::default()).unwrap();
+        let early_p = IcpParams {
+            abandon_fitness: 0.45,
+            ..IcpParams::default()
+        };
+        // A well-overlapping source: the early stop changes nothing.
+        let truth = Isometry3::from_parts(
+            Translation3::new(0.5, 0.2, 0.0),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, 0.05),
+        );
+        let src = moved(&tgt, &truth);
+        let full = icp(&src, &target, &Isometry3::identity(), &IcpParams::default()).unwrap();
+        let early = icp(&src, &target, &Isometry3::identity(), &early_p).unwrap();
+        assert!(!early.abandoned && full.fitness > 0.9);
+        assert_eq!(early, full);
+        // A source of which only the part at x < −3 m is in the room (the rest 10 m above
+        // it, beyond every correspondence distance): fitness about a third, abandoned.
+        let src: Vec<[f32; 3]> = tgt
+            .iter()
+            .map(|q| {
+                if q[0] < -3.0 {
+                    *q
+                } else {
+                    [q[0], q[1], q[2] + 10.0]
+                }
+            })
+            .collect();
+        let full = icp(&src, &target, &Isometry3::identity(), &IcpParams::default()).unwrap();
+        let early = icp(&src, &target, &Isometry3::identity(), &early_p).unwrap();
+        println!(
+            "partial overlap: full fitness {:.3} after {} iterations; early {:.3} after {} (abandoned {})",
+            full.fitness, full.iterations, early.fitness, early.iterations, early.abandoned
+        );
+        assert!(!full.abandoned && full.fitness < 0.45);
+        assert!(early.abandoned && early.fitness < 0.45);
+        assert!(early.iterations <= full.iterations);
+        assert!(early.iterations <= early_p.max_iterations / 2 + 1);
     }
 
     #[test]

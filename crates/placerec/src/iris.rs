@@ -11,12 +11,25 @@
 //!    signs of the real and imaginary parts of each response give 2 bits per scale
 //!    (8 bits per pixel in all), and a **mask** marks the responses too small to carry a sign.
 //! 3. **Distance**: the fraction of unmasked bits that differ (normalised Hamming distance),
-//!    minimised over all circular column shifts — so it is invariant to the sensor's yaw,
-//!    and the best shift is the yaw between the scans.
+//!    minimised over circular column shifts — so it is invariant to the sensor's yaw, and
+//!    the best shift is the yaw between the scans.
+//! 4. **Coarse alignment** of the shift search: as the reference implementation aligns the
+//!    two images by FFT before it evaluates the Hamming distance at a few shifts (5 around
+//!    the match and 5 around its 180° flip), the shifts are ranked by the circular
+//!    cross-correlation `x(s) = Σ_bands Σ_c a_b(c) · b_b(c + s)` of the images' zero-mean column
+//!    occupancy (set height bits per column in each band of 8 range rows; the spectra are
+//!    kept with the descriptor, so a pair costs one product and one inverse FFT), and the
+//!    Hamming distance is evaluated within ±[`IrisParams::coarse_window`] (3) columns of the
+//!    [`IrisParams::coarse_peaks`] (6) highest local maxima of `x`: at most 42 of the 360
+//!    shifts. When the exhaustive minimum lies in one of those windows — the same place seen
+//!    again, whatever the yaw (tests, and the real KITTI revisit) — the distance and yaw are
+//!    the exhaustive ones to the bit; otherwise the distance is larger (the best shift was
+//!    not evaluated), which can only rank a candidate lower. `coarse_peaks = 0` is the
+//!    exhaustive search; [`Iris::distance_exhaustive`] always is.
 //!
 //! Bits are packed per column (`rows × 8` bits in 64-bit words), so a shift is an index
 //! offset and the Hamming distance two contiguous runs (either side of the wrap) of XOR +
-//! popcount, O(rows · cols²) word operations per distance; the run is compiled for AVX2, for
+//! popcount, O(rows · cols) word operations per evaluated shift; the run is compiled for AVX2, for
 //! `popcnt` and portably, and the CPU's best is chosen at run time (integer counts: the same
 //! distance from each). The image is binned and the rows filtered in parallel (rayon), with a
 //! result independent of the thread count.
@@ -52,6 +65,13 @@ pub struct IrisParams {
     pub mult: f32,
     /// Bandwidth parameter σ_f.
     pub sigma_on_f: f32,
+    /// Coarse alignment of the shift search: the Hamming distance is evaluated only within
+    /// [`IrisParams::coarse_window`] columns of the `coarse_peaks` highest peaks of the
+    /// circular cross-correlation of the two images' column occupancy (per band of 8 range
+    /// rows, by FFT). 0: every shift (the exhaustive search).
+    pub coarse_peaks: usize,
+    /// Half-width of the window around each coarse peak, columns.
+    pub coarse_window: usize,
 }
 
 impl Default for IrisParams {
@@ -66,6 +86,8 @@ impl Default for IrisParams {
             min_wavelength_px: 18.0,
             mult: 1.6,
             sigma_on_f: 0.75,
+            coarse_peaks: 6,
+            coarse_window: 3,
         }
     }
 }
@@ -82,7 +104,13 @@ pub struct Iris {
     /// Mask bits per column (1 = usable).
     mask: Vec<u64>,
     words: usize,
+    /// Spectra (bins `0..=cols/2`) of the zero-mean column occupancy of each band of
+    /// [`BAND_ROWS`] range rows: the coarse alignment's input.
+    spectrum: Vec<Complex32>,
 }
+
+/// Range rows per band of the coarse alignment's occupancy signal.
+const BAND_ROWS: usize = 8;
 
 impl Iris {
     /// The descriptor of `points` (sensor frame, metres).
@@ -191,13 +219,149 @@ impl Iris {
                 }
             }
         }
+        let spectrum = occupancy_spectrum(&image, nr, nc, fwd.as_ref());
         Iris {
             params,
             image,
             bits,
             mask,
             words,
+            spectrum,
         }
+    }
+}
+
+/// The spectra (bins `0..=nc/2`) of the zero-mean column occupancy (set height bands) of
+/// each band of [`BAND_ROWS`] rows of `image`, band after band.
+fn occupancy_spectrum(
+    image: &[u8],
+    nr: usize,
+    nc: usize,
+    fwd: &dyn rustfft::Fft<f32>,
+) -> Vec<Complex32> {
+    let half = nc / 2 + 1;
+    let mut out = Vec::with_capacity(nr.div_ceil(BAND_ROWS) * half);
+    let mut buf = vec![Complex32::new(0.0, 0.0); nc];
+    for r0 in (0..nr).step_by(BAND_ROWS) {
+        for (c, b) in buf.iter_mut().enumerate() {
+            let occ: u32 = (r0..(r0 + BAND_ROWS).min(nr))
+                .map(|r| image[r * nc + c].count_ones())
+                .sum();
+            *b = Complex32::new(occ as f32, 0.0);
+        }
+        fwd.process(&mut buf);
+        // Zero mean: the constant would raise every shift alike.
+        buf[0] = Complex32::new(0.0, 0.0);
+        out.extend_from_slice(&buf[..half]);
+    }
+    out
+}
+
+thread_local! {
+    /// FFT plans of the coarse alignment (a planner caches its plans per length).
+    static PLANNER: std::cell::RefCell<FftPlanner<f32>> = std::cell::RefCell::new(FftPlanner::new());
+}
+
+impl Iris {
+    /// The column shifts the distance to `other` evaluates, increasing: every shift, or
+    /// (coarse alignment) the windows around the highest peaks of the occupancy
+    /// cross-correlation `x(s) = Σ_c a(c) · b(c + s)`, summed over the bands.
+    fn shifts(&self, other: &Iris) -> Vec<usize> {
+        let nc = self.params.cols;
+        let (peaks, win) = (self.params.coarse_peaks, self.params.coarse_window);
+        let half = nc / 2 + 1;
+        if peaks == 0
+            || 2 * win + 1 >= nc
+            || self.spectrum.len() != other.spectrum.len()
+            || self.spectrum.len() % half != 0
+        {
+            return (0..nc).collect();
+        }
+        // X(f) = Σ_bands conj(A(f)) B(f); the negative frequencies by Hermitian symmetry.
+        let mut x = vec![Complex32::new(0.0, 0.0); nc];
+        for (a, b) in self
+            .spectrum
+            .chunks_exact(half)
+            .zip(other.spectrum.chunks_exact(half))
+        {
+            for f in 0..half {
+                x[f] += a[f].conj() * b[f];
+            }
+        }
+        for f in half..nc {
+            x[f] = x[nc - f].conj();
+        }
+        PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(nc).process(&mut x));
+        let corr: Vec<f32> = x.iter().map(|z| z.re).collect();
+        // Local maxima (circular), highest first; ties by shift.
+        let mut maxima: Vec<usize> = (0..nc)
+            .filter(|&s| {
+                let (l, r) = (corr[(s + nc - 1) % nc], corr[(s + 1) % nc]);
+                corr[s] >= l && corr[s] > r
+            })
+            .collect();
+        maxima.sort_by(|&a, &b| corr[b].total_cmp(&corr[a]).then(a.cmp(&b)));
+        let mut take = vec![false; nc];
+        for &m in maxima.iter().take(peaks) {
+            for d in 0..=2 * win {
+                take[(m + nc + d - win) % nc] = true;
+            }
+        }
+        if maxima.is_empty() {
+            // A flat correlation (an empty image): nothing to align on.
+            return (0..nc).collect();
+        }
+        (0..nc).filter(|&s| take[s]).collect()
+    }
+
+    /// `(distance, best shift)` over the given shifts (increasing; the first of equal
+    /// distances wins).
+    fn search(&self, other: &Iris, shifts: impl Iterator<Item = usize>) -> (f32, usize) {
+        let nc = self.params.cols;
+        let w = self.words;
+        let mut best = (f32::INFINITY, 0usize);
+        for shift in shifts {
+            // Column c of self against column (c + shift) mod nc of other: with the columns
+            // stored contiguously, the wrap splits the pairs into two runs of whole words.
+            let split = (nc - shift) * w;
+            let (d0, v0) = masked_hamming(
+                &self.bits[..split],
+                &self.mask[..split],
+                &other.bits[shift * w..],
+                &other.mask[shift * w..],
+            );
+            let (d1, v1) = masked_hamming(
+                &self.bits[split..],
+                &self.mask[split..],
+                &other.bits[..shift * w],
+                &other.mask[..shift * w],
+            );
+            let d = hamming_ratio(d0 + d1, v0 + v1);
+            if d < best.0 {
+                best = (d, shift);
+            }
+        }
+        best
+    }
+
+    /// The distance and yaw of the exhaustive search over every column shift (what
+    /// [`Descriptor::distance`] gives with `coarse_peaks` = 0).
+    pub fn distance_exhaustive(&self, other: &Iris) -> (f32, f32) {
+        let nc = self.params.cols;
+        if !self.comparable(other) {
+            return (1.0, 0.0);
+        }
+        let best = self.search(other, 0..nc);
+        let yaw = best.1 as f32 * std::f32::consts::TAU / nc as f32;
+        (best.0, crate::wrap(yaw))
+    }
+
+    fn comparable(&self, other: &Iris) -> bool {
+        let n = self.params.cols * self.words;
+        other.params == self.params
+            && self.bits.len() == n
+            && other.bits.len() == n
+            && other.words == self.words
     }
 }
 
@@ -225,36 +389,10 @@ impl Descriptor for Iris {
 
     fn distance(&self, other: &Iris) -> (f32, f32) {
         let nc = self.params.cols;
-        if other.params != self.params {
+        if !self.comparable(other) {
             return (1.0, 0.0);
         }
-        let w = self.words;
-        let n = nc * w;
-        if self.bits.len() != n || other.bits.len() != n || other.words != w {
-            return (1.0, 0.0);
-        }
-        let mut best = (f32::INFINITY, 0usize);
-        for shift in 0..nc {
-            // Column c of self against column (c + shift) mod nc of other: with the columns
-            // stored contiguously, the wrap splits the pairs into two runs of whole words.
-            let split = (nc - shift) * w;
-            let (d0, v0) = masked_hamming(
-                &self.bits[..split],
-                &self.mask[..split],
-                &other.bits[shift * w..],
-                &other.mask[shift * w..],
-            );
-            let (d1, v1) = masked_hamming(
-                &self.bits[split..],
-                &self.mask[split..],
-                &other.bits[..shift * w],
-                &other.mask[..shift * w],
-            );
-            let d = hamming_ratio(d0 + d1, v0 + v1);
-            if d < best.0 {
-                best = (d, shift);
-            }
-        }
+        let best = self.search(other, self.shifts(other).into_iter());
         let yaw = best.1 as f32 * std::f32::consts::TAU / nc as f32;
         (best.0, crate::wrap(yaw))
     }
@@ -422,7 +560,7 @@ mod tests {
             .collect();
         for a in &descs {
             for b in &descs {
-                let (d, y) = a.distance(b);
+                let (d, y) = a.distance_exhaustive(b);
                 let (dr, yr) = distance_reference(a, b);
                 assert_eq!((d.to_bits(), y.to_bits()), (dr.to_bits(), yr.to_bits()));
                 let n = a.bits.len();
@@ -432,6 +570,39 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_coarse_alignment_finds_the_exhaustive_minimum_of_a_revisit() {
+        // The same place resampled and turned by several yaws: the coarse search evaluates
+        // a few windows of shifts and must find the exhaustive minimum to the bit; between
+        // different places it may only be higher (fewer shifts evaluated).
+        let p = IrisParams::default();
+        let a = Iris::new(&scene(0, 0.0, 1, 60_000), p);
+        for (k, deg) in [7.0f32, 95.0, 181.0, 300.0].into_iter().enumerate() {
+            let b = Iris::new(&scene(0, deg.to_radians(), 20 + k as u32, 60_000), p);
+            let (d, y) = a.distance(&b);
+            let (de, ye) = a.distance_exhaustive(&b);
+            assert_eq!(
+                (d.to_bits(), y.to_bits()),
+                (de.to_bits(), ye.to_bits()),
+                "{deg}"
+            );
+            assert!(a.shifts(&b).len() <= p.coarse_peaks * (2 * p.coarse_window + 1));
+        }
+        let other = Iris::new(&scene(1, 0.0, 3, 60_000), p);
+        assert!(a.distance(&other).0 >= a.distance_exhaustive(&other).0);
+        // coarse_peaks = 0 is the exhaustive search.
+        let full = IrisParams {
+            coarse_peaks: 0,
+            ..p
+        };
+        let (fa, fo) = (
+            Iris::new(&scene(0, 0.0, 1, 60_000), full),
+            Iris::new(&scene(1, 0.0, 3, 60_000), full),
+        );
+        assert_eq!(fa.shifts(&fo).len(), p.cols);
+        assert_eq!(fa.distance(&fo), fa.distance_exhaustive(&fo));
     }
 
     #[test]

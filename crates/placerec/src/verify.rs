@@ -29,6 +29,12 @@ pub struct VerifyParams {
     pub min_xy_ratio: f64,
     /// Largest horizontal distance between the two scans' sensors, metres.
     pub max_offset_m: f64,
+    /// ICP stops early ([`IcpParams::abandon_fitness`]) when its fitness is below this
+    /// fraction of [`VerifyParams::min_fitness`] once the correspondence distance has shrunk
+    /// to its end value: the local iterations left cannot lift it to the least fitness, and
+    /// the candidate is rejected for [`Rejection::LowFitness`] at once. 0: ICP runs to the
+    /// end.
+    pub abandon_fraction: f64,
 }
 
 impl Default for VerifyParams {
@@ -40,6 +46,7 @@ impl Default for VerifyParams {
             min_xy_information: 1e3,
             min_xy_ratio: 0.02,
             max_offset_m: 15.0,
+            abandon_fraction: 0.9,
         }
     }
 }
@@ -146,7 +153,11 @@ pub fn assess_from(
     init: &Isometry3<f64>,
     p: &VerifyParams,
 ) -> Result<Verdict> {
-    let res = icp(query, candidate, init, &p.icp)?;
+    let icp_params = IcpParams {
+        abandon_fitness: p.abandon_fraction * p.min_fitness,
+        ..p.icp
+    };
+    let res = icp(query, candidate, init, &icp_params)?;
     let t = res.transform.translation.vector;
     let (lo, hi) = res.xy_information_eigenvalues();
     let rejection = if res.fitness < p.min_fitness {

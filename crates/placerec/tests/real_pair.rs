@@ -126,3 +126,57 @@ fn icp_aligns_the_real_pair() {
     );
     assert!(v.accepted(), "{:?}", v.rejection);
 }
+
+/// The coarse-to-fine ICP schedule (a quarter of the source points while the correspondence
+/// distance shrinks) with on-demand normals and the early stop gives the real pair the
+/// alignment of the plain schedule (every point at every iteration, every normal computed,
+/// no early stop), and the coarse-aligned LiDAR-Iris distance is the exhaustive one.
+#[test]
+fn the_fast_paths_keep_the_real_pair() {
+    let (Some(a), Some(b)) = (load(PAIR[0]), load(PAIR[1])) else {
+        return;
+    };
+    let (PlaceDescriptor::Iris(da), PlaceDescriptor::Iris(db)) = (
+        PlaceDescriptor::compute(Method::Iris, &a, 1.73),
+        PlaceDescriptor::compute(Method::Iris, &b, 1.73),
+    ) else {
+        unreachable!("Method::Iris gives an Iris descriptor")
+    };
+    use placerec::Descriptor;
+    let (d, yaw) = da.distance(&db);
+    let (de, yawe) = da.distance_exhaustive(&db);
+    println!(
+        "Iris distance coarse {d:.4} (yaw {:.1} deg), exhaustive {de:.4} (yaw {:.1} deg)",
+        yaw.to_degrees(),
+        yawe.to_degrees()
+    );
+    assert_eq!((d.to_bits(), yaw.to_bits()), (de.to_bits(), yawe.to_bits()));
+    let fast = VerifyParams::default();
+    let plain = VerifyParams {
+        icp: IcpParams {
+            coarse_stride: 1,
+            ..IcpParams::default()
+        },
+        abandon_fraction: 0.0,
+        ..VerifyParams::default()
+    };
+    let vf = assess(&a, &Target::new(&b, &fast.icp).unwrap(), yaw, &fast).unwrap();
+    let vp = assess(&a, &Target::new(&b, &plain.icp).unwrap(), yaw, &plain).unwrap();
+    let diff = vp.icp.transform.inverse() * vf.icp.transform;
+    println!(
+        "fast: fitness {:.4} rmse {:.4} m, {} iterations; plain: fitness {:.4} rmse {:.4} m, {} iterations; difference {:.4} m, {:.4} deg",
+        vf.icp.fitness,
+        vf.icp.rmse_m,
+        vf.icp.iterations,
+        vp.icp.fitness,
+        vp.icp.rmse_m,
+        vp.icp.iterations,
+        diff.translation.vector.norm(),
+        diff.rotation.angle().to_degrees()
+    );
+    assert!(vf.accepted() && vp.accepted());
+    assert!(diff.translation.vector.norm() < 0.02, "{diff:?}");
+    assert!(diff.rotation.angle() < 0.05f64.to_radians());
+    assert!((vf.icp.fitness - vp.icp.fitness).abs() < 0.01);
+    assert!((vf.icp.rmse_m - vp.icp.rmse_m).abs() < 0.005);
+}

@@ -197,12 +197,14 @@ impl<'w> SensorFrontEnd<'w> {
                 max_correspondence_end_m: i.max_correspondence_end_m,
                 inlier_m: i.inlier_m,
                 huber_m: i.huber_m,
+                ..IcpParams::default()
             },
             min_fitness: p.min_fitness,
             max_rmse_m: p.max_rmse_m,
             min_xy_information: p.min_xy_information,
             min_xy_ratio: p.min_xy_ratio,
             max_offset_m: p.max_offset_m,
+            ..VerifyParams::default()
         };
         Ok(SensorFrontEnd {
             world,
