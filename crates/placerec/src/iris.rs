@@ -273,7 +273,7 @@ impl Iris {
         if peaks == 0
             || 2 * win + 1 >= nc
             || self.spectrum.len() != other.spectrum.len()
-            || self.spectrum.len() % half != 0
+            || !self.spectrum.len().is_multiple_of(half)
         {
             return (0..nc).collect();
         }
