@@ -27,8 +27,8 @@ pub use params::{
     WorldParams,
 };
 pub use result::{
-    CandidateRecord, CandidateRejection, FailedReplan, KeyframeRecord, LoopClosureRecord,
-    MissionMetrics, MissionResult, MissionTimings, Progress, ReplanEvent, SensorKeyframeRecord,
-    SensorLog, SensorTimings, SteeringLog, SteeringScan, SteeringWaypoint,
+    CandidateRecord, CandidateRejection, FailedReplan, ForestLabelLog, KeyframeRecord,
+    LoopClosureRecord, MissionMetrics, MissionResult, MissionTimings, Progress, ReplanEvent,
+    SensorKeyframeRecord, SensorLog, SensorTimings, SteeringLog, SteeringScan, SteeringWaypoint,
 };
 pub use world::{HardRegion, WorldView};

@@ -615,6 +615,26 @@ pub enum SteeringLabels {
     /// [`SteeringParams::label_noise`] (to a uniformly drawn other class).
     #[default]
     Truth,
+    /// The terrain crate's random forest on the paper's four features of the fused voxel
+    /// sub-map, trained once per process on simulated sweeps of a fixed synthetic city that
+    /// is not the mission's world (`sim::forest_labels`); `label_noise` does not apply.
+    Forest,
+}
+
+impl std::str::FromStr for SteeringLabels {
+    type Err = ParamError;
+    fn from_str(s: &str) -> Result<Self, ParamError> {
+        match s {
+            "truth" => Ok(SteeringLabels::Truth),
+            "forest" => Ok(SteeringLabels::Forest),
+            _ => Err(ParamError {
+                group: "steering",
+                name: "labels",
+                value: format!("{s:?}"),
+                expected: "truth or forest",
+            }),
+        }
+    }
 }
 
 /// Terrain and guidance steering inside a mission with the sensor front end (`sim::steer`):
@@ -631,7 +651,8 @@ pub struct SteeringParams {
     pub every_keyframes: usize,
     /// Point labels.
     pub labels: SteeringLabels,
-    /// Probability that a point's label is replaced by another class, in [0, 0.5].
+    /// Probability that a point's label is replaced by another class, in [0, 0.5] (ground-truth
+    /// labels only).
     pub label_noise: f64,
     /// Distance of the OSM waypoint ahead on the plan, metres (OSM arc length).
     pub osm_waypoint_lookahead_m: f64,

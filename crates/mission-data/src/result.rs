@@ -380,10 +380,61 @@ pub struct SteeringLog {
     pub waypoints: Vec<SteeringWaypoint>,
     /// A few scans for the report.
     pub scans: Vec<SteeringScan>,
-    /// Wall time of the guidance scans (ray casting), seconds.
+    /// Wall time of the sweeps cast for steering alone (at keyframes where place
+    /// recognition casts none), seconds; a sweep shared with place recognition counts in
+    /// `SensorTimings::ray_casting_s`.
     pub casting_s: f64,
     /// Wall time of grid updates and the guidance pipeline, seconds.
     pub guidance_s: f64,
+    /// Frames whose sweep was the place-recognition scan of the same keyframe (one sweep
+    /// served both).
+    #[serde(default)]
+    pub shared_sweeps: usize,
+    /// Frames whose sweep was cast for steering alone.
+    #[serde(default)]
+    pub own_sweeps: usize,
+    /// The terrain forest's labels against the ray caster's ground truth (`None` with
+    /// ground-truth labels).
+    #[serde(default)]
+    pub forest: Option<ForestLabelLog>,
+}
+
+/// How the terrain forest labelled the points that fed the guidance grid in a mission.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ForestLabelLog {
+    /// Points labelled.
+    pub points: u64,
+    /// Confusion matrix, `confusion[truth][predicted]`, classes road, impassable, obstacle.
+    pub confusion: [[u64; 3]; 3],
+    /// Wall time of the sub-map fusion, the features and the forest, seconds.
+    pub labelling_s: f64,
+    /// Wall time this mission spent obtaining the trained forest, seconds (training on the
+    /// first mission of a process, a cache look-up afterwards).
+    pub training_s: f64,
+    /// Rows the forest was trained on.
+    pub training_rows: usize,
+}
+
+impl ForestLabelLog {
+    /// Fraction of points whose predicted class is the true one (0 for no point).
+    pub fn accuracy(&self) -> f64 {
+        let right: u64 = (0..3).map(|i| self.confusion[i][i]).sum();
+        if self.points == 0 {
+            0.0
+        } else {
+            right as f64 / self.points as f64
+        }
+    }
+
+    /// Precision and recall of class `c` (0 road, 1 impassable, 2 obstacle); 0 where the
+    /// class is never predicted or never true.
+    pub fn precision_recall(&self, c: usize) -> (f64, f64) {
+        let tp = self.confusion[c][c] as f64;
+        let predicted: u64 = (0..3).map(|t| self.confusion[t][c]).sum();
+        let truth: u64 = self.confusion[c].iter().sum();
+        let ratio = |n: u64| if n == 0 { 0.0 } else { tp / n as f64 };
+        (ratio(predicted), ratio(truth))
+    }
 }
 
 impl SensorLog {

@@ -205,24 +205,30 @@ pub fn front_end_from(
 }
 
 /// `front_end` with the steering options applied: `steering` `on` or `off`, a guidance
-/// frame every `every` keyframes, point label noise `label_noise`. The options need the
-/// sensor front end; errors name the option.
+/// frame every `every` keyframes, point labels `labels` (`truth` or `forest`), point label
+/// noise `label_noise`. The options need the sensor front end; errors name the option.
 pub fn steering_from(
     front_end: mission_data::FrontEnd,
     steering: Option<&str>,
     every: Option<usize>,
+    labels: Option<&str>,
     label_noise: Option<f64>,
 ) -> Result<mission_data::FrontEnd> {
     use mission_data::FrontEnd;
-    if steering.is_none() && every.is_none() && label_noise.is_none() {
+    if steering.is_none() && every.is_none() && labels.is_none() && label_noise.is_none() {
         return Ok(front_end);
     }
     let FrontEnd::Sensor(mut p) = front_end else {
         return Err(Error::option(
             "--steering",
-            "--steering, --steering-every and --label-noise need --front-end sensor",
+            "--steering, --steering-every, --steering-labels and --label-noise need --front-end sensor",
         ));
     };
+    if let Some(l) = labels {
+        p.steering.labels = l.parse().map_err(|e: mission_data::ParamError| {
+            Error::option("--steering-labels", e.to_string())
+        })?;
+    }
     match steering {
         None => {}
         Some("on") => p.steering.enabled = true,
@@ -323,6 +329,16 @@ impl SimulateOutcome {
                 g.frames,
                 g.fallbacks
             ));
+            if let Some(f) = &g.forest {
+                let (p, r) = f.precision_recall(0);
+                s.push_str(&format!(
+                    "\nterrain-forest labels: accuracy {:.3} over {} points (road precision {:.3}, recall {:.3})",
+                    f.accuracy(),
+                    f.points,
+                    p,
+                    r
+                ));
+            }
         }
         if let Some(p) = &self.report {
             s.push_str(&format!("\nreport: {}", p.display()));

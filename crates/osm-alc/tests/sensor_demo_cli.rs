@@ -67,7 +67,7 @@ fn a_short_sensor_demo_reports_scans_closures_and_guidance_waypoints() {
 #[test]
 fn steering_options_are_validated_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["--front-end", "sensor", "--steering", "maybe"],
             "on or off",
@@ -81,6 +81,11 @@ fn steering_options_are_validated_before_any_work() {
             &["--front-end", "sensor", "--max-distance=-5"],
             "--max-distance",
         ),
+        (
+            &["--front-end", "sensor", "--steering-labels", "guess"],
+            "truth or forest",
+        ),
+        (&["--steering-labels", "forest"], "need --front-end sensor"),
     ];
     for (args, want) in cases {
         let out = run(bin()

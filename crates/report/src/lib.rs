@@ -260,7 +260,11 @@ fn steering_html(log: &mission_data::SteeringLog) -> Markup {
             tr { th { "OSM to true road, mean / max" } td { (format!("{:.2} / {:.2} m", log.mean_osm_offset_m, log.max_osm_offset_m)) } }
             tr { th { "guidance frames (fallbacks to the OSM waypoint)" } td { (log.frames) " (" (log.fallbacks) ")" } }
             tr { th { "guidance waypoints" } td { (log.waypoints.len()) " (purple dots on the route map)" } }
-            tr { th { "stage wall time, s" } td { (format!("guidance scans {:.2}, grid and guidance {:.2}", log.casting_s, log.guidance_s)) } }
+            tr { th { "sweeps (shared with place recognition / cast for steering alone)" } td { (log.shared_sweeps) " / " (log.own_sweeps) } }
+            @if let Some(f) = &log.forest {
+                tr { th { "terrain-forest labels against the ray caster's truth" } td { (format!("accuracy {:.3} over {} points; road precision {:.3}, recall {:.3}", f.accuracy(), f.points, f.precision_recall(0).0, f.precision_recall(0).1)) } }
+            }
+            tr { th { "stage wall time, s" } td { (format!("steering-only sweeps {:.2}, forest labels {:.2}, grid and guidance {:.2}", log.casting_s, log.forest.map_or(0.0, |f| f.labelling_s), log.guidance_s)) } }
         } }
     }
 }

@@ -79,6 +79,9 @@ pub enum Error {
     /// From the guidance pipeline (guidance loop).
     #[error("guidance loop: {0}")]
     Guidance(#[from] guidance::Error),
+    /// Training the terrain forest of the steering labels failed.
+    #[error("steering: training the terrain forest: {0}")]
+    ForestTraining(String),
     /// A malformed trajectory file.
     #[error("{}: line {line}: {msg}", path.display())]
     Parse {
@@ -196,6 +199,7 @@ impl alc_types::Classify for Error {
 /// Result with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+pub mod forest_labels;
 pub mod guidance_loop;
 pub mod loops;
 pub mod mission;

@@ -169,14 +169,10 @@ fn run_core(
     let mut slam = Slam::new(true_prev, config.prior_sigma.map(|s| s * s));
     slam.set_outlier_rejection(config.loops.outlier_rejection);
     timings.slam_s += t.elapsed().as_secs_f64();
-    if let Some(fe) = sensor.as_mut() {
-        let _ = fe.process(0, true_prev, &|j| slam.estimate(j));
-    }
     // Terrain and guidance steer the robot (sensor front end with steering on).
     let mut steering = match (sensor_world, config.front_end.sensor()) {
         (Some(sw), Some(p)) if p.steering.enabled => Some(GuidanceSteering::new(
-            sw.lidar(),
-            sw.pattern(),
+            sw,
             p,
             plan.length_m / d,
             true_prev,
@@ -184,9 +180,16 @@ fn run_core(
         )?),
         _ => None,
     };
+    // One sweep per keyframe serves place recognition and steering.
+    let sweep = place_recognition_sweep(sensor.as_mut(), 0, true_prev);
     if let Some(st) = steering.as_mut() {
         let ahead = st.params().osm_waypoint_lookahead_m;
-        st.frame(0, true_prev, 0.0, robot.osm_point_ahead(graph, ahead), 0.0);
+        let osm = robot.osm_point_ahead(graph, ahead);
+        st.frame(0, true_prev, 0.0, osm, 0.0, sweep.as_ref())?;
+    }
+    if let Some(fe) = sensor.as_mut() {
+        let scan = sweep.as_ref().map(|s| &s.points[..]);
+        let _ = fe.process_sweep(0, true_prev, scan, &|j| slam.estimate(j));
     }
 
     let t = Instant::now();
@@ -393,11 +396,12 @@ fn run_core(
             _ => sensors.keyframe(&robot, graph, world, config, adv.moved_m),
         };
         timings.motion_s += t.elapsed().as_secs_f64();
+        let sweep = place_recognition_sweep(sensor.as_mut(), k_new, true_k);
         if let Some(st) = steering.as_mut() {
             let ahead = st.params().osm_waypoint_lookahead_m;
             let osm = robot.osm_point_ahead(graph, ahead);
             let t_s = robot.travelled_m() / config.speed_mps;
-            st.frame(k_new, true_k, robot.lateral().0, osm, t_s);
+            st.frame(k_new, true_k, robot.lateral().0, osm, t_s, sweep.as_ref())?;
         }
 
         let t = Instant::now();
@@ -407,7 +411,11 @@ fn run_core(
         // The sensor front end: scan at the true pose, recognise, verify from the estimate.
         let detection = match sensor.as_mut() {
             None => detection.map(|d| (d, loop_cov)),
-            Some(fe) => fe.process(k_new, true_k, &|j| slam.estimate(j)).map(|c| {
+            Some(fe) => {
+                let scan = sweep.as_ref().map(|s| &s.points[..]);
+                fe.process_sweep(k_new, true_k, scan, &|j| slam.estimate(j))
+            }
+            .map(|c| {
                 (
                     crate::loops::Detection {
                         from: c.from,
@@ -532,6 +540,19 @@ fn run_core(
     result.metrics = compute_metrics(graph, &result)?;
     result.timings.total_s = t_start.elapsed().as_secs_f64();
     Ok(result)
+}
+
+/// The sweep of keyframe `k` at the true pose when it is a place-recognition keyframe
+/// (cast once, then shared by steering and place recognition); steering casts its own on
+/// the other keyframes it needs.
+fn place_recognition_sweep(
+    sensor: Option<&mut SensorFrontEnd>,
+    k: usize,
+    truth: Pose2,
+) -> Option<lidar::Scan> {
+    sensor
+        .filter(|fe| fe.wants_sweep(k))
+        .map(|fe| fe.cast(k, truth))
 }
 
 /// A revisit of a place counts as closed when a loop closure is accepted within this road

@@ -82,11 +82,7 @@ impl SensorWorld {
             seed ^ 0x3d_3011d,
             &|p| world.true_point(p),
         )?;
-        let pat = match pattern {
-            ScanPattern::Hdl64 => Pattern::kitti_hdl64e(),
-            ScanPattern::Mid360 => Pattern::livox_mid360(),
-        };
-        let lidar = Lidar::new(&w3, pat, Noise::default());
+        let lidar = Lidar::new(&w3, lidar_pattern(pattern), Noise::default());
         Ok(SensorWorld {
             lidar,
             ground: w3.ground,
@@ -111,27 +107,78 @@ impl SensorWorld {
         self.pattern
     }
 
-    /// The scan of keyframe `k` at true pose `pose` (sensor frame): frame `k` of a spinning
-    /// LiDAR, or frames `k·n … k·n + n − 1` of the Mid-360 accumulated at the pose.
-    /// Deterministic: the same keyframe gives the same scan.
+    /// The sweep of keyframe `k` at pose `pose` (sensor frame, with intensities and
+    /// ground-truth labels): frame `k` of a spinning LiDAR, or frames `k·n … k·n + n − 1` of
+    /// the Mid-360 accumulated at the pose. Deterministic: the same keyframe, pose and
+    /// seed give the same sweep. In a mission one sweep per keyframe serves place
+    /// recognition and steering ([`sweep_seed`]).
+    pub fn sweep(&self, p: &SensorParams, k: usize, pose: Pose2, seed: u64) -> lidar::Scan {
+        cast_sweep(
+            &self.lidar,
+            self.pattern,
+            p.mid360_frames,
+            p.sensor_height_m,
+            k,
+            pose,
+            seed,
+        )
+    }
+
+    /// The points of [`SensorWorld::sweep`].
     pub fn scan(&self, p: &SensorParams, k: usize, pose: Pose2, seed: u64) -> Vec<[f32; 3]> {
-        let sp = SensorPose {
-            position_m: [pose.x_m, pose.y_m, p.sensor_height_m],
-            yaw_rad: pose.yaw_rad,
-        };
-        let k = k as u64;
-        match self.pattern {
-            ScanPattern::Hdl64 => self.lidar.scan(&sp, k, seed).points,
-            ScanPattern::Mid360 => {
-                let n = p.mid360_frames as u64;
-                let mut pts = Vec::new();
-                for f in 0..n {
-                    pts.extend(self.lidar.scan(&sp, k * n + f, seed).points);
-                }
-                pts
+        self.sweep(p, k, pose, seed).points
+    }
+}
+
+/// The ray pattern of a scan pattern.
+pub(crate) fn lidar_pattern(pattern: ScanPattern) -> Pattern {
+    match pattern {
+        ScanPattern::Hdl64 => Pattern::kitti_hdl64e(),
+        ScanPattern::Mid360 => Pattern::livox_mid360(),
+    }
+}
+
+/// The sweep of keyframe `k` of `lidar` (of `pattern`; the Mid-360 accumulates
+/// `mid360_frames` frames) at `pose`, the sensor `sensor_height_m` above the road
+/// ([`SensorWorld::sweep`]).
+pub(crate) fn cast_sweep(
+    lidar: &Lidar,
+    pattern: ScanPattern,
+    mid360_frames: usize,
+    sensor_height_m: f64,
+    k: usize,
+    pose: Pose2,
+    seed: u64,
+) -> lidar::Scan {
+    let sp = SensorPose {
+        position_m: [pose.x_m, pose.y_m, sensor_height_m],
+        yaw_rad: pose.yaw_rad,
+    };
+    let k = k as u64;
+    match pattern {
+        ScanPattern::Hdl64 => lidar.scan(&sp, k, seed),
+        ScanPattern::Mid360 => {
+            let n = mid360_frames as u64;
+            let mut all = lidar.scan(&sp, k * n, seed);
+            for f in 1..n {
+                let s = lidar.scan(&sp, k * n + f, seed);
+                all.points.extend(s.points);
+                all.intensity.extend(s.intensity);
+                all.ring.extend(s.ring);
+                all.material.extend(s.material);
+                all.label.extend(s.label);
+                all.rays += s.rays;
             }
+            all
         }
     }
+}
+
+/// The seed of a mission's sweeps (range noise and dropouts) from the mission's seed: one
+/// seed for every sweep of the mission, so that a candidate's re-cast scan is the scan its
+/// keyframe had, whichever use cast it.
+pub fn sweep_seed(mission_seed: u64) -> u64 {
+    mission_seed ^ 0x5ca_77e2
 }
 
 /// A closure the front end accepted, for the back end.
@@ -214,7 +261,7 @@ impl<'w> SensorFrontEnd<'w> {
             verify,
             db: PlaceDatabase::new(),
             true_poses: Vec::new(),
-            seed: seed ^ 0x5ca_77e2,
+            seed: sweep_seed(seed),
             last_closure: None,
             points_total: 0,
             targets: VecDeque::with_capacity(TARGET_CACHE),
@@ -228,26 +275,63 @@ impl<'w> SensorFrontEnd<'w> {
         })
     }
 
+    /// Whether keyframe `k` is a place-recognition keyframe (every
+    /// [`SensorParams::every_keyframes`]): [`SensorFrontEnd::process_sweep`] then needs its
+    /// sweep.
+    pub fn wants_sweep(&self, k: usize) -> bool {
+        k % self.p.every_keyframes == 0
+    }
+
+    /// Casts the sweep of keyframe `k` at true pose `truth` (timed as this front end's ray
+    /// casting).
+    pub fn cast(&mut self, k: usize, truth: Pose2) -> lidar::Scan {
+        let t = Instant::now();
+        let s = self.world.sweep(&self.p, k, truth, self.seed);
+        self.log.timings.ray_casting_s += t.elapsed().as_secs_f64();
+        s
+    }
+
     /// Processes keyframe `k` (the next one: keyframes come in order from 0) at true pose
-    /// `truth`; `estimate(j)` is the back end's current estimate of keyframe `j ≤ k`.
-    /// Returns the accepted closure, if any.
+    /// `truth`, casting its sweep when it is a place-recognition keyframe;
+    /// `estimate(j)` is the back end's current estimate of keyframe `j ≤ k`. Returns the
+    /// accepted closure, if any.
     pub fn process(
         &mut self,
         k: usize,
         truth: Pose2,
         estimate: &dyn Fn(usize) -> Pose2,
     ) -> Option<SensorClosure> {
+        let sweep = self.wants_sweep(k).then(|| self.cast(k, truth));
+        self.process_sweep(k, truth, sweep.as_ref().map(|s| &s.points[..]), estimate)
+    }
+
+    /// [`SensorFrontEnd::process`] with the sweep of keyframe `k` cast by the caller
+    /// ([`SensorFrontEnd::cast`], or [`SensorWorld::sweep`] with [`sweep_seed`]), shared with
+    /// steering. `scan` is ignored off the place-recognition keyframes; on them, `None`
+    /// casts it here.
+    pub fn process_sweep(
+        &mut self,
+        k: usize,
+        truth: Pose2,
+        scan: Option<&[[f32; 3]]>,
+        estimate: &dyn Fn(usize) -> Pose2,
+    ) -> Option<SensorClosure> {
         debug_assert_eq!(k, self.true_poses.len());
         self.true_poses.push(truth);
-        if k % self.p.every_keyframes != 0 {
+        if !self.wants_sweep(k) {
             return None;
         }
+        let own;
+        let scan = match scan {
+            Some(s) => s,
+            None => {
+                own = self.cast(k, truth).points;
+                &own[..]
+            }
+        };
         let tm = &mut self.log.timings;
         let t = Instant::now();
-        let scan = self.world.scan(&self.p, k, truth, self.seed);
-        tm.ray_casting_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let desc = PlaceDescriptor::compute(self.method, &scan, self.p.sensor_height_m as f32);
+        let desc = PlaceDescriptor::compute(self.method, scan, self.p.sensor_height_m as f32);
         tm.descriptor_s += t.elapsed().as_secs_f64();
         self.log.scans += 1;
         self.points_total += scan.len();
@@ -282,7 +366,7 @@ impl<'w> SensorFrontEnd<'w> {
                     rec.rejection = Some(CandidateRejection::NotVerified);
                 } else {
                     icp_runs += 1;
-                    match self.verify_candidate(&scan, j, estimate(j), est_k, &mut rec) {
+                    match self.verify_candidate(scan, j, estimate(j), est_k, &mut rec) {
                         Some((measured, covariance)) => {
                             out = Some(SensorClosure {
                                 from: j,

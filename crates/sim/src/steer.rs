@@ -30,16 +30,18 @@
 //! [`SteeringParams::road_half_width_m`]; the mission's off-road fraction is that distance
 //! over the distance driven ([`SteeringLog`]).
 
+use crate::forest_labels::{grid_points, ForestLabeller};
 use crate::robot::{offset_pose, Robot};
+use crate::sensor::{sweep_seed, SensorWorld};
 use crate::world::World;
 use crate::{Error, Result};
 use alc_types::Pose2;
 use guidance::exits::{nearest_pixel, path_lookahead};
 use guidance::score::wrap_angle;
 use guidance::{ChoiceSource, Grid, GridParams, Guidance, GuidanceParams, PointClass};
-use lidar::{Scan, SensorPose};
+use lidar::Scan;
 use mission_data::{
-    ScanPattern, SensorParams, SteeringLabels, SteeringLog, SteeringParams, SteeringScan,
+    ForestLabelLog, SensorParams, SteeringLabels, SteeringLog, SteeringParams, SteeringScan,
     SteeringWaypoint,
 };
 use rand::{Rng, SeedableRng};
@@ -152,16 +154,16 @@ fn class_index(l: Label) -> u8 {
 
 /// Guidance steering of one mission (see the module docs).
 pub struct GuidanceSteering<'w> {
-    lidar: &'w lidar::Lidar,
-    pattern: ScanPattern,
-    sensor_height_m: f64,
-    mid360_frames: usize,
+    world: &'w SensorWorld,
+    sensor: SensorParams,
     p: SteeringParams,
     grid: Grid,
     guide: Guidance,
     target: Option<[f64; 2]>,
     rng: ChaCha8Rng,
     seed: u64,
+    forest: Option<ForestLabeller>,
+    forest_log: ForestLabelLog,
     /// Keyframes at which a scan is kept for the report (filled as the mission goes).
     report_every: usize,
     log: SteeringLog,
@@ -170,12 +172,13 @@ pub struct GuidanceSteering<'w> {
 }
 
 impl<'w> GuidanceSteering<'w> {
-    /// Steering with the LiDAR `lidar` of the front end `sensor` (its pattern, height and
+    /// Steering with the LiDAR of `world` and the front end `sensor` (its pattern, height and
     /// Mid-360 accumulation), for a mission of about `keyframes` keyframes starting at
-    /// `start` (spreads the kept scans).
+    /// `start`, mission seed `seed` (its sweeps are those of the front end:
+    /// [`sweep_seed`]). With [`SteeringLabels::Forest`] this trains the terrain forest on
+    /// the process's first call ([`crate::forest_labels`]).
     pub fn new(
-        lidar: &'w lidar::Lidar,
-        pattern: ScanPattern,
+        world: &'w SensorWorld,
         sensor: &SensorParams,
         keyframes: f64,
         start: Pose2,
@@ -185,17 +188,28 @@ impl<'w> GuidanceSteering<'w> {
         p.validate().map_err(Error::Param)?;
         let grid = Grid::new(GridParams::default(), [start.x_m, start.y_m])?;
         let frames = (keyframes / p.every_keyframes as f64).max(1.0) as usize;
+        let mut forest_log = ForestLabelLog::default();
+        let forest = match p.labels {
+            SteeringLabels::Truth => None,
+            SteeringLabels::Forest => {
+                let t = Instant::now();
+                let f = ForestLabeller::new(sensor)?;
+                forest_log.training_s = t.elapsed().as_secs_f64();
+                forest_log.training_rows = f.trained().rows;
+                Some(f)
+            }
+        };
         Ok(GuidanceSteering {
-            lidar,
-            pattern,
-            sensor_height_m: sensor.sensor_height_m,
-            mid360_frames: sensor.mid360_frames,
+            world,
+            sensor: sensor.clone(),
             p,
             grid,
             guide: Guidance::new(lidar_guidance_params(12, 11, 40)),
             target: None,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x0005_7ee7),
-            seed: seed ^ 0x0005_7ee7_5ca7,
+            seed: sweep_seed(seed),
+            forest,
+            forest_log,
             report_every: frames
                 .checked_div(p.report_scans)
                 .map_or(usize::MAX, |v| v.max(1)),
@@ -210,42 +224,77 @@ impl<'w> GuidanceSteering<'w> {
         &self.p
     }
 
-    /// One sweep at `pose` for keyframe `k` (sensor frame).
-    fn scan(&self, k: usize, pose: Pose2) -> Scan {
-        let sp = SensorPose {
-            position_m: [pose.x_m, pose.y_m, self.sensor_height_m],
-            yaw_rad: pose.yaw_rad,
-        };
-        let k = k as u64;
-        match self.pattern {
-            ScanPattern::Hdl64 => self.lidar.scan(&sp, k, self.seed),
-            ScanPattern::Mid360 => {
-                let n = self.mid360_frames as u64;
-                let mut all = self.lidar.scan(&sp, k * n, self.seed);
-                for f in 1..n {
-                    let s = self.lidar.scan(&sp, k * n + f, self.seed);
-                    all.points.extend(s.points);
-                    all.label.extend(s.label);
-                }
-                all
-            }
-        }
+    /// Whether keyframe `k` is a guidance frame (every
+    /// [`SteeringParams::every_keyframes`]).
+    pub fn wants_frame(&self, k: usize) -> bool {
+        k % self.p.every_keyframes == 0
     }
 
     /// The guidance frame of keyframe `k` at the actual pose `pose` (lateral offset
     /// `lateral_m`), time `t_s`, with the OSM waypoint `osm` (runs only every
-    /// [`SteeringParams::every_keyframes`] keyframes).
-    pub fn frame(&mut self, k: usize, pose: Pose2, lateral_m: f64, osm: [f64; 2], t_s: f64) {
-        if k % self.p.every_keyframes != 0 {
-            return;
+    /// [`SteeringParams::every_keyframes`] keyframes). `sweep` is the keyframe's sweep when
+    /// place recognition cast it ([`crate::sensor::SensorFrontEnd::cast`]: the same pose,
+    /// pattern and seed); `None` casts it here.
+    #[allow(clippy::too_many_arguments)]
+    pub fn frame(
+        &mut self,
+        k: usize,
+        pose: Pose2,
+        lateral_m: f64,
+        osm: [f64; 2],
+        t_s: f64,
+        sweep: Option<&Scan>,
+    ) -> Result<()> {
+        if !self.wants_frame(k) {
+            return Ok(());
         }
-        let t = Instant::now();
-        let scan = self.scan(k, pose);
-        self.log.casting_s += t.elapsed().as_secs_f64();
+        let own;
+        let scan = match sweep {
+            Some(s) => {
+                self.log.shared_sweeps += 1;
+                s
+            }
+            None => {
+                let t = Instant::now();
+                own = self.world.sweep(&self.sensor, k, pose, self.seed);
+                self.log.casting_s += t.elapsed().as_secs_f64();
+                self.log.own_sweeps += 1;
+                &own
+            }
+        };
+        // The points the grid uses and their labels.
+        let (idx, labels): (Vec<u32>, Vec<Label>) = match self.forest.as_mut() {
+            Some(f) => {
+                let t = Instant::now();
+                let (idx, labels) = f.label(scan, pose, t_s)?;
+                let fl = &mut self.forest_log;
+                fl.labelling_s += t.elapsed().as_secs_f64();
+                for (&i, &l) in idx.iter().zip(&labels) {
+                    fl.confusion[scan.label[i as usize].index()][l.index()] += 1;
+                }
+                fl.points += idx.len() as u64;
+                (idx, labels)
+            }
+            None => {
+                let (_, idx) = grid_points(scan, self.sensor.sensor_height_m, self.p.max_range_m);
+                let labels = idx
+                    .iter()
+                    .map(|&i| {
+                        let l = scan.label[i as usize];
+                        if self.p.label_noise > 0.0 && self.rng.random_bool(self.p.label_noise) {
+                            let others: Vec<Label> =
+                                Label::ALL.iter().copied().filter(|&o| o != l).collect();
+                            others[self.rng.random_range(0..others.len())]
+                        } else {
+                            l
+                        }
+                    })
+                    .collect();
+                (idx, labels)
+            }
+        };
         let t = Instant::now();
         let (s, c) = pose.yaw_rad.sin_cos();
-        let zmax = (MAX_POINT_HEIGHT_M - self.sensor_height_m) as f32;
-        let r2 = (self.p.max_range_m * self.p.max_range_m) as f32;
         let keep =
             self.log.frames % self.report_every == 0 && self.log.scans.len() < self.p.report_scans;
         let stride = (scan.points.len() / self.p.report_scan_points.max(1)).max(1);
@@ -257,26 +306,13 @@ impl<'w> GuidanceSteering<'w> {
         };
         self.grid.recenter([pose.x_m, pose.y_m]);
         self.grid.decay_to(t_s);
-        for (i, (q, &l)) in scan.points.iter().zip(&scan.label).enumerate() {
-            if q[2] > zmax || q[0] * q[0] + q[1] * q[1] > r2 {
-                continue;
-            }
-            let l = match self.p.labels {
-                SteeringLabels::Truth => {
-                    if self.p.label_noise > 0.0 && self.rng.random_bool(self.p.label_noise) {
-                        let others: Vec<Label> =
-                            Label::ALL.iter().copied().filter(|&o| o != l).collect();
-                        others[self.rng.random_range(0..others.len())]
-                    } else {
-                        l
-                    }
-                }
-            };
+        for (&i, &l) in idx.iter().zip(&labels) {
+            let q = scan.points[i as usize];
             let (x, y) = (f64::from(q[0]), f64::from(q[1]));
             let w = [pose.x_m + c * x - s * y, pose.y_m + s * x + c * y];
             self.grid
                 .insert_disc(w, PointClass::from(l), self.p.splat_m);
-            if keep && i % stride == 0 {
+            if keep && i as usize % stride == 0 {
                 kept.points.push([w[0] as f32, w[1] as f32]);
                 kept.labels.push(class_index(l));
             }
@@ -308,6 +344,7 @@ impl<'w> GuidanceSteering<'w> {
             lateral_m,
         });
         self.log.guidance_s += t.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// Drive `robot` (standing where the last advance started: its plan position is the
@@ -360,6 +397,9 @@ impl<'w> GuidanceSteering<'w> {
 
     /// The log (fractions and means filled in).
     pub fn finish(mut self) -> SteeringLog {
+        if self.forest.is_some() {
+            self.log.forest = Some(self.forest_log);
+        }
         let d = self.log.driven_m;
         if d > 0.0 {
             self.log.offroad_fraction = self.log.offroad_m / d;
@@ -373,7 +413,6 @@ impl<'w> GuidanceSteering<'w> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensor::SensorWorld;
     use crate::world::WorldParams;
     use arcroute::{Route, Step};
     use roadgraph::{EdgeIx, NodeIx};
@@ -407,13 +446,13 @@ mod tests {
         let mut robot = Robot::new(&g, plan).unwrap();
         robot.set_lateral(l0, 0.0);
         let start = robot.true_pose(&g, &world);
-        let mut st =
-            GuidanceSteering::new(sw.lidar(), sw.pattern(), &sp, 300.0, start, seed).unwrap();
+        let mut st = GuidanceSteering::new(&sw, &sp, 300.0, start, seed).unwrap();
         let ahead = sp.steering.osm_waypoint_lookahead_m;
         let osm0 = robot.osm_point_ahead(&g, 0.0);
         let road0 = robot.road_pose(&g, &world);
         let osm_offset = (osm0[0] - road0.x_m).hypot(osm0[1] - road0.y_m);
-        st.frame(0, start, l0, robot.osm_point_ahead(&g, ahead), 0.0);
+        st.frame(0, start, l0, robot.osm_point_ahead(&g, ahead), 0.0, None)
+            .unwrap();
         let mut k = 0;
         while robot.travelled_m() < 280.0 {
             let before = robot.clone();
@@ -423,7 +462,8 @@ mod tests {
             k += 1;
             let pose = robot.true_pose(&g, &world);
             let osm = robot.osm_point_ahead(&g, ahead);
-            st.frame(k, pose, l, osm, robot.travelled_m() / 3.0);
+            st.frame(k, pose, l, osm, robot.travelled_m() / 3.0, None)
+                .unwrap();
         }
         (st.finish(), robot.lateral().0, osm_offset)
     }

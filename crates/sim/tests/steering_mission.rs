@@ -2,6 +2,7 @@
 //! true road although the OSM map is metres off it.
 
 use arcroute::Route;
+use mission_data::SteeringLabels;
 use planner::FollowRoute;
 use roadgraph::NodeIx;
 use sim::mission::{run_mission, FrontEnd, MissionConfig, SensorParams};
@@ -14,18 +15,19 @@ fn circuit() -> (roadgraph::RoadGraph, Route) {
     (g, plan)
 }
 
+/// The world of the circuit with an OSM offset bound of 5 m.
+fn offset_world(g: &roadgraph::RoadGraph) -> World {
+    let wp = WorldParams {
+        osm_offset_max_m: 5.0,
+        ..WorldParams::default()
+    };
+    World::new(g, &wp, 4).unwrap()
+}
+
 #[test]
 fn a_steered_mission_stays_on_the_road_with_a_5m_osm_offset() {
     let (g, plan) = circuit();
-    let w = World::new(
-        &g,
-        &WorldParams {
-            osm_offset_max_m: 5.0,
-            ..WorldParams::default()
-        },
-        4,
-    )
-    .unwrap();
+    let w = offset_world(&g);
     let cfg = MissionConfig {
         // Place recognition rarely (this test is about steering).
         front_end: FrontEnd::Sensor(SensorParams {
@@ -97,4 +99,104 @@ fn steering_off_drives_the_true_centreline() {
     };
     let e = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap_err();
     assert!(e.to_string().contains("every_keyframes"), "{e}");
+}
+
+/// Steering with terrain-forest labels (trained on another world) keeps the robot on the
+/// road, its label accuracy is recorded, and the mission is deterministic.
+#[test]
+fn a_forest_labelled_mission_stays_on_the_road() {
+    let (g, plan) = circuit();
+    let w = offset_world(&g);
+    let mut sp = SensorParams {
+        every_keyframes: 1000,
+        ..Default::default()
+    };
+    sp.steering.labels = SteeringLabels::Forest;
+    let cfg = MissionConfig {
+        front_end: FrontEnd::Sensor(sp),
+        ..MissionConfig::default()
+    };
+    let r = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
+    let log = r.steering.as_ref().unwrap();
+    let f = log.forest.expect("forest labels are logged");
+    println!(
+        "off-road {:.2} %, |l| mean {:.2} max {:.2} m, fallbacks {}/{}; forest: {} points, \
+         accuracy {:.3}, confusion {:?}, training {:.1} s on {} rows, labelling {:.1} s",
+        100.0 * log.offroad_fraction,
+        log.mean_abs_lateral_m,
+        log.max_abs_lateral_m,
+        log.fallbacks,
+        log.frames,
+        f.points,
+        f.accuracy(),
+        f.confusion,
+        f.training_s,
+        f.training_rows,
+        f.labelling_s
+    );
+    for c in 0..3 {
+        let (p, rc) = f.precision_recall(c);
+        println!("class {c}: precision {p:.3} recall {rc:.3}");
+    }
+    assert!(log.offroad_fraction < 0.01, "{}", log.offroad_fraction);
+    assert!(f.points > 0 && f.training_rows > 10_000);
+    assert_eq!(f.confusion.iter().flatten().sum::<u64>(), f.points);
+    let (road_precision, road_recall) = f.precision_recall(0);
+    assert!(
+        road_precision > 0.8 && road_recall > 0.8,
+        "{:?}",
+        f.confusion
+    );
+    assert!(f.accuracy() > 0.7, "{}", f.accuracy());
+    // Deterministic (the second mission reuses the cached forest).
+    let again = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
+    let a = again.steering.as_ref().unwrap();
+    assert_eq!(a.waypoints, log.waypoints);
+    assert_eq!(a.forest.unwrap().confusion, f.confusion);
+    assert_eq!(again.keyframes, r.keyframes);
+}
+
+/// One sweep per keyframe: where place recognition and steering run at the same keyframe,
+/// steering uses the place-recognition sweep; elsewhere it casts its own.
+#[test]
+fn one_sweep_serves_place_recognition_and_steering() {
+    let (g, plan) = circuit();
+    let w = World::new(&g, &WorldParams::default(), 4).unwrap();
+    for (pr_every, steer_every) in [(2, 2), (3, 2)] {
+        let mut sp = SensorParams {
+            every_keyframes: pr_every,
+            ..Default::default()
+        };
+        sp.steering.every_keyframes = steer_every;
+        let cfg = MissionConfig {
+            front_end: FrontEnd::Sensor(sp),
+            ..MissionConfig::default()
+        };
+        let r = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
+        let st = r.steering.as_ref().unwrap();
+        let se = r.sensor.as_ref().unwrap();
+        let n = r.keyframes.len();
+        let frames = n.div_ceil(steer_every);
+        let both = n.div_ceil(pr_every * steer_every / gcd(pr_every, steer_every));
+        println!(
+            "every {pr_every}/{steer_every}: {n} keyframes, {} place-recognition scans, {} frames ({} shared, {} own)",
+            se.scans, st.frames, st.shared_sweeps, st.own_sweeps
+        );
+        assert_eq!(st.frames, frames);
+        assert_eq!(se.scans, n.div_ceil(pr_every));
+        assert_eq!(st.shared_sweeps, both);
+        assert_eq!(st.own_sweeps, frames - both);
+        if pr_every == steer_every {
+            assert_eq!(st.own_sweeps, 0);
+            assert_eq!(st.casting_s, 0.0);
+        }
+    }
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
 }

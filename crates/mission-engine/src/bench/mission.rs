@@ -33,6 +33,10 @@ pub struct Args {
     /// Sensor front end: `iris` (default) or `scancontext`.
     #[arg(long)]
     pub descriptor: Option<String>,
+    /// Sensor front end: steering point labels `truth` or `forest` (default: the
+    /// configuration's).
+    #[arg(long, value_name = "truth|forest")]
+    pub steering_labels: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -86,6 +90,13 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
         args.scan_pattern.as_deref(),
         args.descriptor.as_deref(),
         None,
+        None,
+    )?;
+    cfg.front_end = crate::mission::steering_from(
+        cfg.front_end,
+        None,
+        None,
+        args.steering_labels.as_deref(),
         None,
     )?;
     let cpu0 = super::sys::process_cpu_s();
@@ -147,11 +158,27 @@ pub fn run(args: Args, out: Output) -> Result<super::Report> {
             )
         });
         let steering = b.steering.as_ref().map_or(String::new(), |l| {
+            let forest = l.forest.map_or(String::new(), |f| {
+                let (p0, r0) = f.precision_recall(0);
+                format!(
+                    "\n\x20   forest labels   {:.3} s   ({} points, accuracy {:.3}, road precision {:.3} recall {:.3}; \
+                     forest {:.3} s to train or fetch, {} rows)",
+                    f.labelling_s,
+                    f.points,
+                    f.accuracy(),
+                    p0,
+                    r0,
+                    f.training_s,
+                    f.training_rows
+                )
+            });
             format!(
-                "\n  terrain and guidance steering ({} frames, off-road {:.2} % of {:.0} m):\n\
-                 \x20   guidance scans  {:.3} s\n\
+                "\n  terrain and guidance steering ({} frames: {} sweeps shared with place recognition, {} own; off-road {:.2} % of {:.0} m):\n\
+                 \x20   own sweeps      {:.3} s{forest}\n\
                  \x20   grid + guidance {:.3} s",
                 l.frames,
+                l.shared_sweeps,
+                l.own_sweeps,
                 100.0 * l.offroad_fraction,
                 l.driven_m,
                 l.casting_s,

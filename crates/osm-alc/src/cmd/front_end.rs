@@ -29,6 +29,11 @@ pub struct FrontEndArgs {
     /// (default 2).
     #[arg(long, value_name = "N")]
     pub steering_every: Option<usize>,
+    /// Sensor front end: where the guidance grid's point labels come from: `truth` (the ray
+    /// caster's, with --label-noise) or `forest` (the terrain forest on the fused voxel
+    /// sub-map, trained on another world; docs/sim.md).
+    #[arg(long, value_name = "truth|forest")]
+    pub steering_labels: Option<String>,
     /// Sensor front end: probability that a scan point's label is replaced by another class
     /// before it feeds the guidance grid, in [0, 0.5] (default 0.05).
     #[arg(long, value_name = "P")]
@@ -53,6 +58,7 @@ impl FrontEndArgs {
             fe,
             self.steering.as_deref(),
             self.steering_every,
+            self.steering_labels.as_deref(),
             self.label_noise,
         )?)
     }
