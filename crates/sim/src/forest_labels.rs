@@ -1,4 +1,4 @@
-//! Terrain-forest labels for the steering sweeps ([`SteeringLabels::Forest`]): the terrain
+//! Terrain-forest labels for the steering sweeps ([`SteeringLabels::Forest`](mission_data::SteeringLabels::Forest)): the terrain
 //! crate's voxel sub-map, the paper's four features and a random forest label the points of
 //! each steering sweep that feed the guidance grid.
 //!
