@@ -1,6 +1,7 @@
-//! Terrain-forest labels for the steering sweeps ([`SteeringLabels::Forest`](mission_data::SteeringLabels::Forest)): the terrain
-//! crate's voxel sub-map, the paper's four features and a random forest label the points of
-//! each steering sweep that feed the guidance grid.
+//! Terrain-forest labels for the steering sweeps
+//! ([`SteeringLabels::Forest`](mission_data::SteeringLabels::Forest)): the terrain crate's
+//! voxel sub-map, the paper's four features and a random forest label the points of each
+//! steering sweep that feed the guidance grid.
 //!
 //! ```text
 //! once per process and training key (pattern, Mid-360 frames, sensor height, grid range):
