@@ -5,19 +5,18 @@
 use crate::bitimage::BitImage;
 use std::collections::VecDeque;
 
-/// The largest 8-connected component of `img` (ties: the one found first in row-major
-/// order). Returns an empty image when `img` is empty.
-pub fn largest_component(img: &BitImage) -> BitImage {
+/// The 8-connected components of `img`, each as its pixels, in the row-major order of
+/// their first pixel.
+pub fn components(img: &BitImage) -> Vec<Vec<(usize, usize)>> {
     let (w, h) = (img.width(), img.height());
     let mut seen = BitImage::new(w, h);
-    let mut best: Vec<(usize, usize)> = Vec::new();
-    let mut cur: Vec<(usize, usize)> = Vec::new();
+    let mut all: Vec<Vec<(usize, usize)>> = Vec::new();
     let mut stack: Vec<(usize, usize)> = Vec::new();
     for (r, c) in img.ones() {
         if seen.get(r, c) {
             continue;
         }
-        cur.clear();
+        let mut cur = Vec::new();
         seen.set(r, c, true);
         stack.push((r, c));
         while let Some((pr, pc)) = stack.pop() {
@@ -36,15 +35,76 @@ pub fn largest_component(img: &BitImage) -> BitImage {
                 }
             }
         }
-        if cur.len() > best.len() {
-            std::mem::swap(&mut best, &mut cur);
-        }
+        all.push(cur);
     }
+    all
+}
+
+fn to_image(w: usize, h: usize, px: &[(usize, usize)]) -> BitImage {
     let mut out = BitImage::new(w, h);
-    for (r, c) in best {
+    for &(r, c) in px {
         out.set(r, c, true);
     }
     out
+}
+
+/// Index of the largest of `comps` (ties: the first).
+fn largest_index(comps: &[Vec<(usize, usize)>]) -> Option<usize> {
+    let mut best = None::<usize>;
+    for (i, c) in comps.iter().enumerate() {
+        if best.is_none_or(|b| c.len() > comps[b].len()) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// The largest 8-connected component of `img` (ties: the one found first in row-major
+/// order). Returns an empty image when `img` is empty.
+pub fn largest_component(img: &BitImage) -> BitImage {
+    let comps = components(img);
+    match largest_index(&comps) {
+        Some(i) => to_image(img.width(), img.height(), &comps[i]),
+        None => BitImage::new(img.width(), img.height()),
+    }
+}
+
+/// The skeleton component of the road the robot is on: among the 8-connected components of
+/// `img` with at least `min_px` pixels, the one whose nearest pixel is nearest to the
+/// robot's pixel `robot_px` `(row, col)`, when that distance is at most `max_dist_px`;
+/// otherwise (no such component) the largest component, as [`largest_component`].
+///
+/// Two streets that are not connected inside the window (parallel streets, or the two
+/// branches of a fork whose junction lies outside the window) give two components; the
+/// largest need not be the robot's own street.
+pub fn robot_component(
+    img: &BitImage,
+    robot_px: (f64, f64),
+    max_dist_px: f64,
+    min_px: usize,
+) -> BitImage {
+    let comps = components(img);
+    let mut best = None::<(usize, f64)>;
+    for (i, c) in comps.iter().enumerate() {
+        if c.len() < min_px.max(1) {
+            continue;
+        }
+        let d2 = c
+            .iter()
+            .map(|&(r, q)| (r as f64 - robot_px.0).powi(2) + (q as f64 - robot_px.1).powi(2))
+            .fold(f64::INFINITY, f64::min);
+        if best.is_none_or(|(_, b)| d2 < b) {
+            best = Some((i, d2));
+        }
+    }
+    let pick = match best {
+        Some((i, d2)) if d2.sqrt() <= max_dist_px => Some(i),
+        _ => largest_index(&comps),
+    };
+    match pick {
+        Some(i) => to_image(img.width(), img.height(), &comps[i]),
+        None => BitImage::new(img.width(), img.height()),
+    }
 }
 
 /// Vertices `(row, col)` of the convex hull of the foreground pixels, counter-clockwise in
@@ -317,6 +377,31 @@ mod tests {
         assert_eq!(q, (20, 39));
         assert!(path_lookahead(&img, (0, 0), (20, 39), 5.0).is_none());
         assert_eq!(nearest_pixel(&img, (21.0, 30.2)), Some((20, 30)));
+    }
+
+    #[test]
+    fn the_robot_component_is_the_street_under_the_robot() {
+        // Two parallel streets: a short one under the robot (row 10), a longer one at
+        // row 60 (the largest component).
+        let mut img = BitImage::new(200, 80);
+        for c in 20..120 {
+            img.set(10, c, true);
+        }
+        for c in 0..200 {
+            img.set(60, c, true);
+        }
+        let robot = (12.0, 50.0);
+        let own = robot_component(&img, robot, 30.0, 20);
+        assert!(own.get(10, 50) && !own.get(60, 50));
+        // Too far from every component, or the near one too small: the largest.
+        let far = robot_component(&img, (35.0, 50.0), 10.0, 20);
+        assert_eq!(far, largest_component(&img));
+        let small = robot_component(&img, robot, 30.0, 150);
+        assert_eq!(small, largest_component(&img));
+        assert_eq!(
+            robot_component(&BitImage::new(5, 5), robot, 30.0, 1).count_ones(),
+            0
+        );
     }
 
     #[test]

@@ -81,6 +81,9 @@ pub struct Grid {
     free: Vec<f32>,
     occ: Vec<f32>,
     time_s: Option<f64>,
+    /// Points per cell of the batch being splatted ([`Grid::insert_discs`]; all zero
+    /// between calls): road points in the low, blocked points in the high 32 bits.
+    batch: Vec<u64>,
 }
 
 impl Grid {
@@ -110,6 +113,7 @@ impl Grid {
             free: vec![0.0; n * n],
             occ: vec![0.0; n * n],
             time_s: None,
+            batch: Vec::new(),
         };
         g.origin_ix = g.origin_for(center);
         Ok(g)
@@ -293,6 +297,88 @@ impl Grid {
         }
     }
 
+    /// [`Grid::insert_disc`] for many points at once, with the same result float for float:
+    /// every cell receives one `+1` per point whose disc covers it, as with one call per
+    /// point (the increments of a cell are all equal, so their order does not matter).
+    ///
+    /// The points are first counted per cell (one increment each), then every cell holding
+    /// points adds its count to the cells of its disc, row-major, so the disc updates walk
+    /// the grid in memory order instead of jumping across it point by point (a scan's
+    /// points come in sweep order). Cells whose disc lies inside the window skip the
+    /// bounds checks (precomputed offsets `dr · n + dc`).
+    pub fn insert_discs(
+        &mut self,
+        points: impl IntoIterator<Item = ([f64; 2], PointClass)>,
+        radius_m: f64,
+    ) {
+        let res = self.params.resolution_m;
+        let k = (radius_m / res).floor().max(0.0) as i64;
+        let n = self.n;
+        self.batch.resize(n * n, 0);
+        let (mut rmin, mut rmax) = (usize::MAX, 0usize);
+        for (p, class) in points {
+            if let Some((r, c)) = self.cell_of(p) {
+                self.batch[r * n + c] += match class {
+                    PointClass::Road => 1,
+                    PointClass::Blocked => 1 << 32,
+                };
+                rmin = rmin.min(r);
+                rmax = rmax.max(r);
+            }
+        }
+        if rmin > rmax {
+            return;
+        }
+        let disc: Vec<(i64, i64)> = (-k..=k)
+            .flat_map(|dr| (-k..=k).map(move |dc| (dr, dc)))
+            .filter(|&(dr, dc)| dr * dr + dc * dc <= k * k)
+            .collect();
+        let ni = n as i64;
+        let offsets: Vec<isize> = disc
+            .iter()
+            .map(|&(dr, dc)| (dr * ni + dc) as isize)
+            .collect();
+        let ku = k as usize;
+        for r in rmin..=rmax {
+            let inner_row = r >= ku && r + ku < n;
+            for c in 0..n {
+                let i = r * n + c;
+                let both = self.batch[i];
+                if both == 0 {
+                    continue;
+                }
+                self.batch[i] = 0;
+                let counts = [
+                    (both & 0xffff_ffff, &mut self.free),
+                    (both >> 32, &mut self.occ),
+                ];
+                for (count, target) in counts {
+                    if count == 0 {
+                        continue;
+                    }
+                    if inner_row && c >= ku && c + ku < n {
+                        for &o in &offsets {
+                            let v = &mut target[(i as isize + o) as usize];
+                            for _ in 0..count {
+                                *v += 1.0;
+                            }
+                        }
+                    } else {
+                        for &(dr, dc) in &disc {
+                            let (rr, cc) = (r as i64 + dr, c as i64 + dc);
+                            if rr >= 0 && cc >= 0 && rr < ni && cc < ni {
+                                let v = &mut target[(rr * ni + cc) as usize];
+                                for _ in 0..count {
+                                    *v += 1.0;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// Add many classified points (e.g. `(xy, terrain::Label)` pairs).
     pub fn insert_all<C: Into<PointClass>>(
         &mut self,
@@ -439,6 +525,59 @@ mod tests {
         assert_eq!(g.counts().0, 1);
         g.recenter([100.0, 100.0]);
         assert_eq!(g.counts().0, 0);
+    }
+
+    #[test]
+    fn batched_disc_splats_equal_one_call_per_point() {
+        for radius_m in [0.0, 0.05, 0.1, 0.25, 0.3, 0.55, 1.0, 2.0] {
+            let (mut a, mut b) = (small(), small());
+            // Earlier evidence, decayed to non-integer values.
+            for g in [&mut a, &mut b] {
+                g.decay_to(0.0);
+                g.insert_disc([10.0, 20.0], PointClass::Road, 0.5);
+                g.insert_disc([10.3, 20.1], PointClass::Blocked, 0.5);
+                g.decay_to(0.37);
+            }
+            let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+            let mut pts = Vec::new();
+            for i in 0..500 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                // Points over and just outside the 2 m window at (9..11, 19..21), some
+                // repeated in one cell.
+                let px = 8.8 + (x % 2400) as f64 / 1000.0;
+                let py = 18.8 + ((x >> 20) % 2400) as f64 / 1000.0;
+                let class = if i % 3 == 0 {
+                    PointClass::Blocked
+                } else {
+                    PointClass::Road
+                };
+                pts.push(([px, py], class));
+                if i % 7 == 0 {
+                    pts.push(([px, py], class));
+                }
+            }
+            pts.push(([f64::NAN, 20.0], PointClass::Road));
+            for &(p, class) in &pts {
+                a.insert_disc(p, class, radius_m);
+            }
+            b.insert_discs(pts.iter().copied(), radius_m);
+            assert_eq!(a.free, b.free, "radius {radius_m}");
+            assert_eq!(a.occ, b.occ, "radius {radius_m}");
+            assert!(b.batch.iter().all(|&v| v == 0));
+            b.insert_discs(std::iter::empty(), radius_m);
+            assert_eq!(a.free, b.free);
+        }
+        // More points in one cell than a 16-bit count holds.
+        let (mut a, mut b) = (small(), small());
+        let pts = vec![([10.0, 20.0], PointClass::Blocked); 70_000];
+        for &(p, class) in &pts {
+            a.insert_disc(p, class, 0.1);
+        }
+        b.insert_discs(pts, 0.1);
+        assert_eq!(a.occ, b.occ);
+        assert_eq!(a.free, b.free);
     }
 
     #[test]

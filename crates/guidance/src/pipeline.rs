@@ -2,7 +2,7 @@
 //! → convex hull → exits (sliding window) → scored choice → smoothed waypoint.
 
 use crate::bitimage::BitImage;
-use crate::exits::{hull_vertices, largest_component, prune_spurs, ExitWindow};
+use crate::exits::{hull_vertices, largest_component, prune_spurs, robot_component, ExitWindow};
 use crate::grid::Grid;
 use crate::morph::{close_with, fill_holes, open_with, MorphScratch, Rect};
 use crate::score::{score, ScoreMethod};
@@ -28,6 +28,12 @@ pub struct GuidanceParams {
     pub fill_holes_px: usize,
     /// A skeleton component smaller than this (pixels) is no road: fall back.
     pub min_skeleton_px: usize,
+    /// Take the skeleton component of the robot's own road instead of the largest one:
+    /// the component (of at least [`GuidanceParams::min_skeleton_px`]) nearest to the
+    /// robot, when it is at most this far from the robot, metres
+    /// ([`crate::exits::robot_component`]; 0 = off, the authors' largest component).
+    #[serde(default)]
+    pub own_road_max_m: f64,
     /// A grid whose known cells are at least this fraction road has no structure: fall back.
     pub all_road_fraction: f64,
     /// Sliding window of exits, seconds (authors: 3).
@@ -52,6 +58,7 @@ impl Default for GuidanceParams {
             prune_spurs_px: 0,
             fill_holes_px: 0,
             min_skeleton_px: 20,
+            own_road_max_m: 0.0,
             all_road_fraction: 0.98,
             exit_window_s: 3.0,
             max_exit_to_osm_m: 40.0,
@@ -148,18 +155,39 @@ impl Guidance {
         self.last_osm = None;
     }
 
-    /// Run the image stages on a road image (no state is changed except buffers).
+    /// Run the image stages on a road image (no state is changed except buffers), keeping
+    /// the largest skeleton component.
     pub fn stages(&mut self, road: BitImage) -> Stages {
+        self.stages_at(road, None)
+    }
+
+    /// [`Guidance::stages`] for a robot at pixel `robot_px` `(row, col)` of the image: with
+    /// [`GuidanceParams::own_road_max_m`] > 0 the kept component is the robot's road
+    /// ([`robot_component`]; `res_m` is the pixel size, metres).
+    pub fn stages_at(&mut self, road: BitImage, robot_px: Option<((f64, f64), f64)>) -> Stages {
         let closed = close_with(&road, self.params.close, &mut self.scratch);
         let mut opened = open_with(&closed, self.params.open, &mut self.scratch);
         if self.params.fill_holes_px > 0 {
             opened = fill_holes(&opened, self.params.fill_holes_px);
         }
         let skeleton = self.thinner.thin(&opened);
-        let component = if self.params.prune_spurs_px > 0 {
-            largest_component(&prune_spurs(&skeleton, self.params.prune_spurs_px))
+        let pruned;
+        let thin = if self.params.prune_spurs_px > 0 {
+            pruned = prune_spurs(&skeleton, self.params.prune_spurs_px);
+            &pruned
         } else {
-            largest_component(&skeleton)
+            &skeleton
+        };
+        let component = match robot_px {
+            Some((px, res_m)) if self.params.own_road_max_m > 0.0 && res_m > 0.0 => {
+                robot_component(
+                    thin,
+                    px,
+                    self.params.own_road_max_m / res_m,
+                    self.params.min_skeleton_px,
+                )
+            }
+            _ => largest_component(thin),
         };
         let hull = hull_vertices(&component);
         Stages {
@@ -253,7 +281,10 @@ impl Guidance {
             );
             return (self.fallback(osm, r, vec![]), None);
         }
-        let st = self.stages(road);
+        let robot_px = grid
+            .cell_of([robot.x_m, robot.y_m])
+            .map(|(r, c)| ((r as f64, c as f64), grid.params().resolution_m));
+        let st = self.stages_at(road, robot_px);
         let frame_exits: Vec<[f64; 2]> = st
             .hull
             .iter()

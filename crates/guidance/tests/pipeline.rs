@@ -214,3 +214,50 @@ fn rendering_far_away_poses_finishes_and_draws_the_visible_part() {
     let yellow = image::Rgb([240, 220, 0]);
     assert_eq!(*way.get_pixel(399, 200), yellow);
 }
+
+/// The robot's street (|y| < 3 m, east-west) and, beyond a 5 m strip of obstacle, the other
+/// branch of a fork whose junction lies outside the window (8 < y < 14 m, with a side street
+/// going north at 2 < x < 8 m): its skeleton is the larger one.
+fn fork_outside_the_window() -> Grid {
+    let mut g = Grid::new(GridParams::default(), [0.0, 0.0]).unwrap();
+    g.decay_to(0.0);
+    for iy in 0..400 {
+        for ix in 0..400 {
+            let (x, y) = (-19.95 + 0.1 * ix as f64, -19.95 + 0.1 * iy as f64);
+            let road =
+                y.abs() < 3.0 || (8.0 < y && y < 14.0) || (y >= 14.0 && (x - 5.0).abs() < 3.0);
+            let class = if road {
+                PointClass::Road
+            } else {
+                PointClass::Blocked
+            };
+            g.insert([x, y], class);
+        }
+    }
+    g
+}
+
+#[test]
+fn the_robot_keeps_its_own_street_when_the_other_branch_is_larger() {
+    let grid = fork_outside_the_window();
+    let robot = Pose2::new(-8.0, 0.0, 0.0);
+    // The OSM waypoint 15 m ahead, 4.5 m off toward the other branch.
+    let osm = [7.0, 4.5];
+    // The authors' largest component: the other branch, the waypoint leaves the street.
+    let mut largest = Guidance::new(GuidanceParams::default());
+    let c = largest.step(&grid, robot, osm, 0.0);
+    assert_eq!(c.source, ChoiceSource::Exit, "{:?}", c.reason);
+    assert!(c.waypoint[1] > 7.0, "largest component: {:?}", c.waypoint);
+    // The robot's own road: the exit of its street ahead.
+    let mut own = Guidance::new(GuidanceParams {
+        own_road_max_m: 6.0,
+        ..GuidanceParams::default()
+    });
+    let c = own.step(&grid, robot, osm, 0.0);
+    assert_eq!(c.source, ChoiceSource::Exit, "{:?}", c.reason);
+    assert!(
+        c.waypoint[1].abs() < 3.0 && c.waypoint[0] > 10.0,
+        "own road: {:?}",
+        c.waypoint
+    );
+}

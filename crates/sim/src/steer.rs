@@ -192,7 +192,10 @@ impl<'w> GuidanceSteering<'w> {
             mid360_frames: sensor.mid360_frames,
             p,
             grid,
-            guide: Guidance::new(lidar_guidance_params(12, 11, 40)),
+            guide: Guidance::new(GuidanceParams {
+                own_road_max_m: 2.0 * p.road_half_width_m,
+                ..lidar_guidance_params(12, 11, 40)
+            }),
             target: None,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x0005_7ee7),
             seed: seed ^ 0x0005_7ee7_5ca7,
@@ -257,6 +260,7 @@ impl<'w> GuidanceSteering<'w> {
         };
         self.grid.recenter([pose.x_m, pose.y_m]);
         self.grid.decay_to(t_s);
+        let mut splats = Vec::with_capacity(scan.points.len());
         for (i, (q, &l)) in scan.points.iter().zip(&scan.label).enumerate() {
             if q[2] > zmax || q[0] * q[0] + q[1] * q[1] > r2 {
                 continue;
@@ -274,13 +278,13 @@ impl<'w> GuidanceSteering<'w> {
             };
             let (x, y) = (f64::from(q[0]), f64::from(q[1]));
             let w = [pose.x_m + c * x - s * y, pose.y_m + s * x + c * y];
-            self.grid
-                .insert_disc(w, PointClass::from(l), self.p.splat_m);
+            splats.push((w, PointClass::from(l)));
             if keep && i % stride == 0 {
                 kept.points.push([w[0] as f32, w[1] as f32]);
                 kept.labels.push(class_index(l));
             }
         }
+        self.grid.insert_discs(splats, self.p.splat_m);
         if keep {
             self.log.scans.push(kept);
         }
