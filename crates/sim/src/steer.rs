@@ -204,7 +204,10 @@ impl<'w> GuidanceSteering<'w> {
             sensor: sensor.clone(),
             p,
             grid,
-            guide: Guidance::new(lidar_guidance_params(12, 11, 40)),
+            guide: Guidance::new(GuidanceParams {
+                own_road_max_m: 2.0 * p.road_half_width_m,
+                ..lidar_guidance_params(12, 11, 40)
+            }),
             target: None,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x0005_7ee7),
             seed: sweep_seed(seed),
@@ -306,17 +309,18 @@ impl<'w> GuidanceSteering<'w> {
         };
         self.grid.recenter([pose.x_m, pose.y_m]);
         self.grid.decay_to(t_s);
+        let mut splats = Vec::with_capacity(idx.len());
         for (&i, &l) in idx.iter().zip(&labels) {
             let q = scan.points[i as usize];
             let (x, y) = (f64::from(q[0]), f64::from(q[1]));
             let w = [pose.x_m + c * x - s * y, pose.y_m + s * x + c * y];
-            self.grid
-                .insert_disc(w, PointClass::from(l), self.p.splat_m);
+            splats.push((w, PointClass::from(l)));
             if keep && i as usize % stride == 0 {
                 kept.points.push([w[0] as f32, w[1] as f32]);
                 kept.labels.push(class_index(l));
             }
         }
+        self.grid.insert_discs(splats, self.p.splat_m);
         if keep {
             self.log.scans.push(kept);
         }
