@@ -10,6 +10,9 @@ use placerec::verify::{assess, VerifyParams};
 use placerec::{Method, PlaceDatabase, PlaceDescriptor};
 use std::sync::{LazyLock, Mutex};
 
+#[path = "../tests/common/varied_street.rs"]
+mod varied_street;
+
 /// `n` points over a place whose surface height depends on (range, azimuth) through
 /// `place`, turned by `rot` about z (a counter-based generator: reproducible).
 fn scene(place: u32, rot: f32, n: usize) -> Vec<[f32; 3]> {
@@ -90,30 +93,7 @@ struct Scans {
 
 static SCANS: LazyLock<Scans> = LazyLock::new(|| {
     use lidar::{Lidar, Noise, Pattern, SensorPose, KITTI_SENSOR_HEIGHT_M};
-    use world3d::{Material, SceneBuilder};
-    let mut b = SceneBuilder::new([-150.0, -150.0, 150.0, 150.0], 0.25, Material::Road)
-        .expect("scene bounds");
-    let mut x = -120.0;
-    let mut k = 0u32;
-    while x < 120.0 {
-        let len = 8.0 + (k * 7 % 11) as f64;
-        let depth = 6.0 + (k * 5 % 7) as f64;
-        let h = 5.0 + (k * 3 % 9) as f64;
-        let side = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
-        let y0 = side * (9.0 + (k % 3) as f64);
-        let (ya, yb) = if side > 0.0 {
-            (y0, y0 + depth)
-        } else {
-            (y0 - depth, y0)
-        };
-        b.aabb([x, ya, x + len, yb], 0.0, h, Material::Building);
-        if k.is_multiple_of(3) {
-            b.tree([x + 2.0, -side * 6.5], 2.5, 2.0);
-        }
-        x += len + 3.0 + (k % 4) as f64;
-        k += 1;
-    }
-    let w = b.build();
+    let w = varied_street::varied();
     let l = Lidar::new(&w, Pattern::kitti_hdl64e(), Noise::default());
     let pose = |x: f64, y: f64, yaw: f64| SensorPose {
         position_m: [x, y, KITTI_SENSOR_HEIGHT_M],
