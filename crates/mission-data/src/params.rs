@@ -613,11 +613,12 @@ pub struct SensorParams {
 pub enum SteeringLabels {
     /// The ray caster's ground-truth label of each point, flipped with probability
     /// [`SteeringParams::label_noise`] (to a uniformly drawn other class).
-    #[default]
     Truth,
-    /// The terrain crate's random forest on the paper's four features of the fused voxel
-    /// sub-map, trained once per process on simulated sweeps of a fixed synthetic city that
-    /// is not the mission's world (`sim::forest_labels`); `label_noise` does not apply.
+    /// The default: the terrain crate's random forest on the paper's four features of the
+    /// fused voxel sub-map, trained once per process on simulated sweeps of a fixed synthetic
+    /// city that is not the mission's world (`sim::forest_labels`), road above
+    /// [`SteeringParams::forest_road_min_probability`]; `label_noise` does not apply.
+    #[default]
     Forest,
 }
 
@@ -654,6 +655,12 @@ pub struct SteeringParams {
     /// Probability that a point's label is replaced by another class, in [0, 0.5] (ground-truth
     /// labels only).
     pub label_noise: f64,
+    /// Forest labels only: a point is *road* when the forest's road probability (the mean of
+    /// its trees' leaf frequencies) is at least this, in (0, 1]; otherwise the more probable of
+    /// impassable and obstacle. Above ½ it trades road recall for road precision: a verge
+    /// the forest half believes to be road stays out of the free region
+    /// (`docs/results/guidance.md`, "Terrain-forest labels").
+    pub forest_road_min_probability: f64,
     /// Distance of the OSM waypoint ahead on the plan, metres (OSM arc length).
     pub osm_waypoint_lookahead_m: f64,
     /// Pursuit distance along the road skeleton toward the chosen exit, metres.
@@ -683,8 +690,9 @@ impl Default for SteeringParams {
         Self {
             enabled: true,
             every_keyframes: 2,
-            labels: SteeringLabels::Truth,
+            labels: SteeringLabels::Forest,
             label_noise: 0.05,
+            forest_road_min_probability: 0.8,
             osm_waypoint_lookahead_m: 15.0,
             path_lookahead_m: 6.0,
             splat_m: 0.3,
@@ -715,6 +723,13 @@ impl SteeringParams {
             "label_noise",
             self.label_noise,
             "in [0, 0.5]",
+        )?;
+        check(
+            self.forest_road_min_probability > 0.0 && self.forest_road_min_probability <= 1.0,
+            G,
+            "forest_road_min_probability",
+            self.forest_road_min_probability,
+            "in (0, 1]",
         )?;
         for (name, v) in [
             ("osm_waypoint_lookahead_m", self.osm_waypoint_lookahead_m),

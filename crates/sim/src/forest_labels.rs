@@ -308,6 +308,20 @@ pub struct ForestLabeller {
     submap: SubMap,
     sensor_height_m: f64,
     max_range_m: f64,
+    road_min_probability: f32,
+}
+
+/// The label of a point with the forest's class probabilities `p` (road, impassable,
+/// obstacle): road when `p[road] ≥ road_min_probability`, else the more probable of the other
+/// two (impassable on a tie) — [`mission_data::SteeringParams::forest_road_min_probability`].
+pub fn label_from_probabilities(p: [f32; Label::COUNT], road_min_probability: f32) -> Label {
+    if p[0] >= road_min_probability {
+        Label::Road
+    } else if p[1] >= p[2] {
+        Label::Impassable
+    } else {
+        Label::Obstacle
+    }
 }
 
 impl ForestLabeller {
@@ -323,6 +337,7 @@ impl ForestLabeller {
             submap,
             sensor_height_m: p.sensor_height_m,
             max_range_m: p.steering.max_range_m,
+            road_min_probability: p.steering.forest_road_min_probability as f32,
         })
     }
 
@@ -345,7 +360,14 @@ impl ForestLabeller {
         }
         let iso = pose_xyz_yaw(pose.x_m, pose.y_m, self.sensor_height_m, pose.yaw_rad);
         let f = self.submap.insert(&pts, &iso, t_s)?;
-        let labels = self.trained.forest.predict(&f.rows);
+        let tau = self.road_min_probability;
+        let labels = self
+            .trained
+            .forest
+            .predict_proba(&f.rows)
+            .into_iter()
+            .map(|p| label_from_probabilities(p, tau))
+            .collect();
         let kept = f.source_index.iter().map(|&s| idx[s as usize]).collect();
         Ok((kept, labels))
     }
@@ -354,6 +376,19 @@ impl ForestLabeller {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn road_needs_the_road_probability_and_the_rest_goes_to_the_likelier_class() {
+        let l = |p, t| label_from_probabilities(p, t);
+        assert_eq!(l([0.7, 0.2, 0.1], 0.7), Label::Road);
+        // The argmax would say road; the threshold does not.
+        assert_eq!(l([0.6, 0.3, 0.1], 0.7), Label::Impassable);
+        assert_eq!(l([0.6, 0.1, 0.3], 0.7), Label::Obstacle);
+        assert_eq!(l([0.5, 0.25, 0.25], 0.7), Label::Impassable);
+        // At ½ or below, a point may be road without being the most probable class.
+        assert_eq!(l([0.4, 0.6, 0.0], 0.4), Label::Road);
+        assert_eq!(l([1.0, 0.0, 0.0], 1.0), Label::Road);
+    }
 
     #[test]
     fn along_walks_a_polyline() {

@@ -24,16 +24,19 @@ fn offset_world(g: &roadgraph::RoadGraph) -> World {
     World::new(g, &wp, 4).unwrap()
 }
 
+/// With ground-truth labels (5 % noise); the default, forest labels, is the test below.
 #[test]
 fn a_steered_mission_stays_on_the_road_with_a_5m_osm_offset() {
     let (g, plan) = circuit();
     let w = offset_world(&g);
-    let cfg = MissionConfig {
+    let mut sp = SensorParams {
         // Place recognition rarely (this test is about steering).
-        front_end: FrontEnd::Sensor(SensorParams {
-            every_keyframes: 1000,
-            ..Default::default()
-        }),
+        every_keyframes: 1000,
+        ..Default::default()
+    };
+    sp.steering.labels = SteeringLabels::Truth;
+    let cfg = MissionConfig {
+        front_end: FrontEnd::Sensor(sp),
         ..MissionConfig::default()
     };
     let r = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
@@ -107,11 +110,12 @@ fn steering_off_drives_the_true_centreline() {
 fn a_forest_labelled_mission_stays_on_the_road() {
     let (g, plan) = circuit();
     let w = offset_world(&g);
-    let mut sp = SensorParams {
+    let sp = SensorParams {
         every_keyframes: 1000,
         ..Default::default()
     };
-    sp.steering.labels = SteeringLabels::Forest;
+    // The default label source.
+    assert_eq!(sp.steering.labels, SteeringLabels::Forest);
     let cfg = MissionConfig {
         front_end: FrontEnd::Sensor(sp),
         ..MissionConfig::default()
@@ -141,13 +145,15 @@ fn a_forest_labelled_mission_stays_on_the_road() {
     assert!(log.offroad_fraction < 0.01, "{}", log.offroad_fraction);
     assert!(f.points > 0 && f.training_rows > 10_000);
     assert_eq!(f.confusion.iter().flatten().sum::<u64>(), f.points);
+    // The road threshold (0.8) trades recall for precision: on the 1 km runs of
+    // docs/results/guidance.md, precision 0.93–0.94 and recall 0.60–0.64.
     let (road_precision, road_recall) = f.precision_recall(0);
     assert!(
-        road_precision > 0.8 && road_recall > 0.8,
+        road_precision > 0.85 && road_recall > 0.4,
         "{:?}",
         f.confusion
     );
-    assert!(f.accuracy() > 0.7, "{}", f.accuracy());
+    assert!(f.accuracy() > 0.6, "{}", f.accuracy());
     // Deterministic (the second mission reuses the cached forest).
     let again = run_mission(&g, &w, &plan, &mut FollowRoute, &cfg, 5).unwrap();
     let a = again.steering.as_ref().unwrap();

@@ -30,8 +30,8 @@ pub struct FrontEndArgs {
     #[arg(long, value_name = "N")]
     pub steering_every: Option<usize>,
     /// Sensor front end: where the guidance grid's point labels come from: `truth` (the ray
-    /// caster's, with --label-noise) or `forest` (the terrain forest on the fused voxel
-    /// sub-map, trained on another world; docs/sim.md).
+    /// caster's, with --label-noise) or `forest` (default: the terrain forest on the fused
+    /// voxel sub-map, trained on another world; docs/sim.md).
     #[arg(long, value_name = "truth|forest")]
     pub steering_labels: Option<String>,
     /// Sensor front end: probability that a scan point's label is replaced by another class
