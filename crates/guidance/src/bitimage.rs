@@ -156,6 +156,18 @@ impl BitImage {
             .sum()
     }
 
+    /// Clear every pixel that is set in `other` (`self ∧ ¬other`; both must have the same
+    /// size, else `self` is left unchanged and `false` returned).
+    pub fn and_not_assign(&mut self, other: &BitImage) -> bool {
+        if (self.width, self.height) != (other.width, other.height) {
+            return false;
+        }
+        for (a, b) in self.data.iter_mut().zip(&other.data) {
+            *a &= !b;
+        }
+        true
+    }
+
     /// Foreground pixels as `(row, col)`, in row-major order.
     pub fn ones(&self) -> Vec<(usize, usize)> {
         let mut out = Vec::new();

@@ -456,6 +456,28 @@ impl Grid {
         (img, occupied)
     }
 
+    /// The cells whose blocked evidence both decides them (at least
+    /// [`GridParams::min_evidence`]) and outweighs their road evidence `dominance` times: the
+    /// ground a scan clearly sees as impassable or obstacle, not a road cell where a
+    /// classifier's errors happen to tie with its road points.
+    pub fn blocked_image(&self, dominance: f32) -> BitImage {
+        let n = self.n;
+        let mut img = BitImage::new(n, n);
+        let m = self.params.min_evidence;
+        for r in 0..n {
+            let (free, occ) = (
+                &self.free[r * n..(r + 1) * n],
+                &self.occ[r * n..(r + 1) * n],
+            );
+            for (c, (&f, &o)) in free.iter().zip(occ).enumerate() {
+                if o >= m && o >= dominance * f {
+                    img.set(r, c, true);
+                }
+            }
+        }
+        img
+    }
+
     /// A grey picture of the grid: free 255, occupied 0, unknown 128.
     pub fn to_gray(&self) -> image::GrayImage {
         image::GrayImage::from_fn(self.n as u32, self.n as u32, |x, y| {
@@ -483,6 +505,35 @@ mod tests {
             [10.0, 20.0],
         )
         .unwrap()
+    }
+
+    #[test]
+    fn blocked_cells_need_to_outweigh_the_road_evidence() {
+        let mut g = small();
+        g.decay_to(0.0);
+        let (a, b, c) = ([10.05, 20.05], [10.35, 20.05], [10.65, 20.05]);
+        // a: 1 road, 3 blocked; b: 2 road, 3 blocked; c: 3 blocked alone.
+        for _ in 0..3 {
+            for p in [a, b, c] {
+                g.insert(p, PointClass::Blocked);
+            }
+        }
+        g.insert(a, PointClass::Road);
+        g.insert(b, PointClass::Road);
+        g.insert(b, PointClass::Road);
+        let px = |p: [f64; 2]| g.cell_of(p).unwrap();
+        let strict = g.blocked_image(3.0);
+        let (ra, ca) = px(a);
+        let (rb, cb) = px(b);
+        let (rc, cc) = px(c);
+        assert!(strict.get(ra, ca), "3 blocked against 1 road");
+        assert!(!strict.get(rb, cb), "3 blocked against 2 road");
+        assert!(strict.get(rc, cc));
+        assert_eq!(strict.count_ones(), 2);
+        // Dominance 1 is the grid's own occupied cells.
+        let loose = g.blocked_image(1.0);
+        assert!(loose.get(rb, cb));
+        assert_eq!(g.cell(rb, cb), Cell::Occupied);
     }
 
     #[test]

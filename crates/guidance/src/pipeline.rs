@@ -26,6 +26,18 @@ pub struct GuidanceParams {
     /// ([`crate::morph::fill_holes`]; 0 = off, the authors' pipeline).
     #[serde(default)]
     pub fill_holes_px: usize,
+    /// After the closing, clear again the cells of occupied structures at least this many
+    /// pixels across (the grid's occupied image opened by this square): the closing then
+    /// fills gaps in the road evidence but not ground seen as impassable, such as a verge
+    /// between two carriageways, while isolated blocked points (a misclassified point's
+    /// splat) still close over. 0 = off (the authors' pipeline).
+    #[serde(default)]
+    pub keep_occupied_px: usize,
+    /// With [`GuidanceParams::keep_occupied_px`]: a cell counts as occupied ground only when
+    /// its blocked evidence is at least this many times its road evidence
+    /// ([`Grid::blocked_image`]; 1 = the grid's own occupied cells).
+    #[serde(default = "default_keep_occupied_dominance")]
+    pub keep_occupied_dominance: f32,
     /// A skeleton component smaller than this (pixels) is no road: fall back.
     pub min_skeleton_px: usize,
     /// Take the skeleton component of the robot's own road instead of the largest one:
@@ -57,6 +69,8 @@ impl Default for GuidanceParams {
             thinning: ThinningTable::ScikitImage,
             prune_spurs_px: 0,
             fill_holes_px: 0,
+            keep_occupied_px: 0,
+            keep_occupied_dominance: default_keep_occupied_dominance(),
             min_skeleton_px: 20,
             own_road_max_m: 0.0,
             all_road_fraction: 0.98,
@@ -67,6 +81,10 @@ impl Default for GuidanceParams {
             score: ScoreMethod::released(),
         }
     }
+}
+
+fn default_keep_occupied_dominance() -> f32 {
+    3.0
 }
 
 /// The robot's pose in the world frame: metres, x east, y north, yaw from +x (radians); the
@@ -165,7 +183,26 @@ impl Guidance {
     /// [`GuidanceParams::own_road_max_m`] > 0 the kept component is the robot's road
     /// ([`robot_component`]; `res_m` is the pixel size, metres).
     pub fn stages_at(&mut self, road: BitImage, robot_px: Option<((f64, f64), f64)>) -> Stages {
-        let closed = close_with(&road, self.params.close, &mut self.scratch);
+        self.stages_masked(road, None, robot_px)
+    }
+
+    /// [`Guidance::stages_at`] with the grid's `occupied` image ([`Grid::blocked_image`]):
+    /// with
+    /// [`GuidanceParams::keep_occupied_px`] > 0 its structures that wide are cleared from
+    /// the closed image (an image of another size is ignored).
+    pub fn stages_masked(
+        &mut self,
+        road: BitImage,
+        occupied: Option<&BitImage>,
+        robot_px: Option<((f64, f64), f64)>,
+    ) -> Stages {
+        let mut closed = close_with(&road, self.params.close, &mut self.scratch);
+        if let (Some(occ), k) = (occupied, self.params.keep_occupied_px) {
+            if k > 0 {
+                let solid = open_with(occ, Rect::square(k), &mut self.scratch);
+                closed.and_not_assign(&solid);
+            }
+        }
         let mut opened = open_with(&closed, self.params.open, &mut self.scratch);
         if self.params.fill_holes_px > 0 {
             opened = fill_holes(&opened, self.params.fill_holes_px);
@@ -256,6 +293,8 @@ impl Guidance {
         self.last_osm = Some(osm);
 
         let (road, n_occ) = grid.road_image_and_occupied();
+        let occ_img = (self.params.keep_occupied_px > 0)
+            .then(|| grid.blocked_image(self.params.keep_occupied_dominance));
         let n_road = road.count_ones();
         let total = road.len();
         if total == 0 {
@@ -284,7 +323,7 @@ impl Guidance {
         let robot_px = grid
             .cell_of([robot.x_m, robot.y_m])
             .map(|(r, c)| ((r as f64, c as f64), grid.params().resolution_m));
-        let st = self.stages_at(road, robot_px);
+        let st = self.stages_masked(road, occ_img.as_ref(), robot_px);
         let frame_exits: Vec<[f64; 2]> = st
             .hull
             .iter()

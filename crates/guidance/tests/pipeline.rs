@@ -215,18 +215,15 @@ fn rendering_far_away_poses_finishes_and_draws_the_visible_part() {
     assert_eq!(*way.get_pixel(399, 200), yellow);
 }
 
-/// The robot's street (|y| < 3 m, east-west) and, beyond a 5 m strip of obstacle, the other
-/// branch of a fork whose junction lies outside the window (8 < y < 14 m, with a side street
-/// going north at 2 < x < 8 m): its skeleton is the larger one.
-fn fork_outside_the_window() -> Grid {
+/// A grid around the origin, every 0.1 m cell fed one point: road where `road(x, y)`, else
+/// blocked.
+fn grid_of(road: impl Fn(f64, f64) -> bool) -> Grid {
     let mut g = Grid::new(GridParams::default(), [0.0, 0.0]).unwrap();
     g.decay_to(0.0);
     for iy in 0..400 {
         for ix in 0..400 {
             let (x, y) = (-19.95 + 0.1 * ix as f64, -19.95 + 0.1 * iy as f64);
-            let road =
-                y.abs() < 3.0 || (8.0 < y && y < 14.0) || (y >= 14.0 && (x - 5.0).abs() < 3.0);
-            let class = if road {
+            let class = if road(x, y) {
                 PointClass::Road
             } else {
                 PointClass::Blocked
@@ -235,6 +232,13 @@ fn fork_outside_the_window() -> Grid {
         }
     }
     g
+}
+
+/// The robot's street (|y| < 3 m, east-west) and, beyond a 5 m strip of obstacle, the other
+/// branch of a fork whose junction lies outside the window (8 < y < 14 m, with a side street
+/// going north at 2 < x < 8 m): its skeleton is the larger one.
+fn fork_outside_the_window() -> Grid {
+    grid_of(|x, y| y.abs() < 3.0 || (8.0 < y && y < 14.0) || (y >= 14.0 && (x - 5.0).abs() < 3.0))
 }
 
 #[test]
@@ -259,5 +263,57 @@ fn the_robot_keeps_its_own_street_when_the_other_branch_is_larger() {
         c.waypoint[1].abs() < 3.0 && c.waypoint[0] > 10.0,
         "own road: {:?}",
         c.waypoint
+    );
+}
+
+/// Two east-west carriageways (−4 < y < −0.5 and 0.5 < y < 4) with a 1 m strip of impassable
+/// ground between them, obstacles beyond, and one misclassified blocked point on the road
+/// at (5, −2).
+fn two_carriageways() -> Grid {
+    grid_of(|x, y| (0.5 < y.abs() && y.abs() < 4.0) && (x - 5.0).hypot(y + 2.0) >= 0.2)
+}
+
+#[test]
+fn the_closing_does_not_bridge_impassable_ground_between_two_roads() {
+    let grid = two_carriageways();
+    let robot = Pose2::new(-8.0, -2.0, 0.0);
+    let osm = [7.0, -2.0];
+    let px = |x: f64, y: f64| grid.cell_of([x, y]).unwrap();
+    let lidar = GuidanceParams {
+        close: guidance::Rect::square(12),
+        open: guidance::Rect::square(11),
+        ..GuidanceParams::default()
+    };
+    // The plain closing (12 px = 1.2 m) fills the 1 m strip: one road, skeleton on the strip.
+    let mut plain = Guidance::new(lidar);
+    let (_, st) = plain.step_with_stages(&grid, robot, osm, 0.0);
+    let st = st.unwrap();
+    let (r, c) = px(0.0, 0.0);
+    assert!(st.closed.get(r, c), "the plain closing bridges the strip");
+    // Keeping occupied structures ≥ 0.7 m: the strip stays, the lone blocked point closes.
+    let mut keep = Guidance::new(GuidanceParams {
+        keep_occupied_px: 7,
+        own_road_max_m: 6.0,
+        ..lidar
+    });
+    let (choice, st) = keep.step_with_stages(&grid, robot, osm, 0.0);
+    let st = st.unwrap();
+    assert!(!st.closed.get(r, c), "the strip is kept out of the road");
+    let (r, c) = px(5.0, -2.0);
+    assert!(st.closed.get(r, c), "a lone blocked point is closed over");
+    assert_eq!(choice.source, ChoiceSource::Exit, "{:?}", choice.reason);
+    // The skeleton of the robot's carriageway runs along its middle (y ≈ −2.25), not on
+    // the strip.
+    let on_strip = st
+        .opened
+        .ones()
+        .iter()
+        .filter(|&&(r, c)| grid.cell_center(r, c)[1].abs() < 0.3)
+        .count();
+    assert_eq!(on_strip, 0, "no road on the strip");
+    assert!(
+        choice.waypoint[1] < -0.5,
+        "the waypoint stays on the robot's carriageway: {:?}",
+        choice.waypoint
     );
 }

@@ -670,6 +670,21 @@ pub struct SteeringParams {
     pub splat_m: f64,
     /// Only points within this horizontal range feed the grid, metres.
     pub max_range_m: f64,
+    /// Impassable or obstacle ground at least this wide stays out of the road image when the
+    /// closing fills its gaps (`guidance::GuidanceParams::keep_occupied_px`), metres (0 =
+    /// off). Wider than a misclassified point's splat (2 × `splat_m` would be the bound for
+    /// one point alone), narrower than a verge between two carriageways.
+    pub keep_occupied_m: f64,
+    /// With `keep_occupied_m`: ground counts as impassable there only where its blocked
+    /// evidence is at least this many times its road evidence (the terrain forest, at its
+    /// road threshold, calls a third of the road's points impassable; a verge it calls
+    /// impassable nearly throughout).
+    pub keep_occupied_dominance: f64,
+    /// Holes of the opened road image up to this area are filled before thinning
+    /// (`guidance::GuidanceParams::fill_holes_px`), square metres (0 = off): a tree trunk or
+    /// a misclassified patch inside the road, which [`SteeringParams::keep_occupied_m`]
+    /// no longer lets the closing fill, would otherwise bend the skeleton around it.
+    pub fill_holes_m2: f64,
     /// Pure-pursuit integration step, metres of plan arc length.
     pub step_m: f64,
     /// Largest path curvature, 1/m (the robot's turning limit: 1 m radius, a small
@@ -697,6 +712,9 @@ impl Default for SteeringParams {
             path_lookahead_m: 6.0,
             splat_m: 0.3,
             max_range_m: 20.0,
+            keep_occupied_m: 0.7,
+            keep_occupied_dominance: 3.0,
+            fill_holes_m2: 4.0,
             step_m: 0.25,
             max_curvature_per_m: 1.0,
             road_half_width_m: 3.0,
@@ -742,6 +760,28 @@ impl SteeringParams {
         ] {
             check(pos(v) && v <= 1000.0, G, name, v, "finite, > 0 and ≤ 1000")?;
         }
+        check(
+            self.keep_occupied_m.is_finite() && (0.0..=10.0).contains(&self.keep_occupied_m),
+            G,
+            "keep_occupied_m",
+            self.keep_occupied_m,
+            "in [0, 10] m",
+        )?;
+        check(
+            self.keep_occupied_dominance.is_finite()
+                && (1.0..=1000.0).contains(&self.keep_occupied_dominance),
+            G,
+            "keep_occupied_dominance",
+            self.keep_occupied_dominance,
+            "in [1, 1000]",
+        )?;
+        check(
+            self.fill_holes_m2.is_finite() && (0.0..=400.0).contains(&self.fill_holes_m2),
+            G,
+            "fill_holes_m2",
+            self.fill_holes_m2,
+            "in [0, 400] m²",
+        )?;
         check(
             self.splat_m <= 2.0,
             G,

@@ -255,7 +255,8 @@ impl<'w> GuidanceSteering<'w> {
     ) -> Result<Self> {
         let p = sensor.steering;
         p.validate().map_err(Error::Param)?;
-        let grid = Grid::new(GridParams::default(), [start.x_m, start.y_m])?;
+        let gp = GridParams::default();
+        let grid = Grid::new(gp, [start.x_m, start.y_m])?;
         let frames = (keyframes / p.every_keyframes as f64).max(1.0) as usize;
         let mut forest_log = ForestLabelLog::default();
         let forest = match p.labels {
@@ -275,6 +276,10 @@ impl<'w> GuidanceSteering<'w> {
             grid,
             guide: Guidance::new(GuidanceParams {
                 own_road_max_m: 2.0 * p.road_half_width_m,
+                keep_occupied_px: (p.keep_occupied_m / gp.resolution_m).round() as usize,
+                keep_occupied_dominance: p.keep_occupied_dominance as f32,
+                fill_holes_px: (p.fill_holes_m2 / (gp.resolution_m * gp.resolution_m)).round()
+                    as usize,
                 ..lidar_guidance_params(12, 11, 40)
             }),
             target: None,
@@ -493,9 +498,6 @@ impl<'w> GuidanceSteering<'w> {
             let m = self.world.ground().material_at(x, y);
             if m != world3d::Material::Road {
                 self.log.off_carriageway_m += ds;
-            }
-            if m.label() != Label::Road {
-                self.log.off_paved_m += ds;
             }
             self.sum_abs_l += l.abs() * ds;
             self.log.max_abs_lateral_m = self.log.max_abs_lateral_m.max(l.abs());

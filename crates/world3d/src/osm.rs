@@ -2,9 +2,14 @@
 //!
 //! * **Roads**: each edge paints a carriageway band whose width comes from its `width` tag,
 //!   else `lanes` × 3.25 m, else its `highway` class; drivable streets (not motorways, trunks
-//!   or service roads, and not where `sidewalk=no|none`) get a sidewalk of
-//!   [`WorldParams::sidewalk_width_m`] on both sides, raised by the kerb height. Footways and
-//!   paths are flat (robots drive them).
+//!   or service roads) get a sidewalk of [`WorldParams::sidewalk_width_m`] on both sides,
+//!   raised by the kerb height. The `sidewalk`, `sidewalk:both|left|right` tags override that
+//!   (`left`/`right` one side, `no`/`none`/`separate` none). A one-way carriageway beside
+//!   which another one-way carriageway runs the other way within
+//!   [`WorldParams::median_max_gap_m`] (the two halves of a dual carriageway) gets no
+//!   sidewalk on that side unless its tags give one: the median stays unpaved ground (a
+//!   verge), not the paved strip two sidewalks would make. Footways and paths are flat
+//!   (robots drive them).
 //! * **Buildings** (`building=*` ways and multipolygons) are extruded prisms: height from the
 //!   `height` tag, else `building:levels` × [`WorldParams::storey_m`], else a seeded uniform
 //!   draw from [`WorldParams::default_height_m`].
@@ -23,7 +28,14 @@
 //!   nothing.
 //!
 //! Every OSM coordinate goes through `to_true` first, so the world is the *true* world of the
-//! simulator (OSM is offset from it by the simulator's offset field).
+//! simulator (OSM is offset from it by the simulator's offset field). The offset field bends:
+//! a straight OSM segment is a curve in the true world. So every polyline and ring is first
+//! densified in the OSM frame ([`ROAD_STEP_M`] for roads, areas and barriers,
+//! [`BUILDING_STEP_M`] for building walls) and then mapped point by point; mapping only the
+//! end points of a long segment would paint its carriageway beside the true road the
+//! simulator measures the robot against: a chord of length `L` strays up to `L² |o''| / 8`
+//! from the curve, where `|o''| ≤ A k²` for an offset wave of amplitude `A` and wavenumber `k`
+//! (about 9 mm/m² for 5 m at a 150 m wavelength, so metres for a 100 m segment).
 
 use crate::{
     point_in_ring, ring_bbox, Error, Ground, Material, Primitive, Result, SceneBuilder, World3d,
@@ -33,6 +45,41 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use roadgraph::osm::features::{AreaKind, BarrierKind, OsmFeatures};
 use roadgraph::RoadGraph;
+
+/// Largest spacing of the OSM-frame points of a road, an area ring or a barrier before they
+/// are mapped to the true frame, metres (the chord of a 4 m step strays < 2 cm from the true
+/// curve at the default offset field).
+pub const ROAD_STEP_M: f64 = 4.0;
+
+/// Largest spacing of a building ring's points before mapping, metres (coarser: each step is
+/// a wall primitive the LiDAR must test; a 10 m chord strays about 0.1 m).
+pub const BUILDING_STEP_M: f64 = 10.0;
+
+/// `pts` with points inserted so that no step is longer than `max_step_m` (the original
+/// points are kept; a non-finite or non-positive step returns `pts` unchanged).
+pub fn densify(pts: &[[f64; 2]], max_step_m: f64) -> Vec<[f64; 2]> {
+    if !(max_step_m.is_finite() && max_step_m > 0.0) || pts.len() < 2 {
+        return pts.to_vec();
+    }
+    let mut out = Vec::with_capacity(pts.len());
+    out.push(pts[0]);
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let d = (b[0] - a[0]).hypot(b[1] - a[1]);
+        // At most 10^5 pieces per segment: a corrupt coordinate cannot exhaust memory.
+        let n = if d.is_finite() {
+            (d / max_step_m).ceil().clamp(1.0, 1e5) as usize
+        } else {
+            1
+        };
+        for i in 1..n {
+            let t = i as f64 / n as f64;
+            out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+        }
+        out.push(b);
+    }
+    out
+}
 
 /// The procedural fill along roads.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +113,9 @@ pub struct WorldParams {
     pub kerb_height_m: f64,
     /// Sidewalk width, metres.
     pub sidewalk_width_m: f64,
+    /// Two opposing one-way carriageways whose edges are at most this far apart are the
+    /// halves of a dual carriageway (no sidewalk on the median side), metres.
+    pub median_max_gap_m: f64,
     /// Storey height for `building:levels`, metres.
     pub storey_m: f64,
     /// Range of the seeded height of buildings without `height` or `building:levels`, metres.
@@ -87,6 +137,7 @@ impl Default for WorldParams {
             margin_m: 60.0,
             kerb_height_m: 0.12,
             sidewalk_width_m: 2.0,
+            median_max_gap_m: 6.0,
             storey_m: 3.0,
             default_height_m: (6.0, 15.0),
             park_trees_per_ha: 25.0,
@@ -130,6 +181,12 @@ impl WorldParams {
             self.sidewalk_width_m >= 0.0,
             ">= 0",
         )?;
+        check(
+            "median_max_gap_m",
+            self.median_max_gap_m,
+            self.median_max_gap_m.is_finite() && (0.0..=100.0).contains(&self.median_max_gap_m),
+            "in [0, 100]",
+        )?;
         check("storey_m", self.storey_m, self.storey_m > 0.0, "> 0")?;
         let (lo, hi) = self.default_height_m;
         check("default_height_m.0", lo, lo > 0.0, "> 0")?;
@@ -152,17 +209,65 @@ impl WorldParams {
     }
 }
 
-/// A road edge in the true frame with its profile `(half-width m, drivable, sidewalk)`.
-type TrueRoad = (Vec<[f64; 2]>, (f64, bool, bool));
+/// How a road is painted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Profile {
+    /// Half-width of the carriageway, metres.
+    half_width_m: f64,
+    /// Whether robots and cars drive it (the procedural fill lines these).
+    drivable: bool,
+    /// Sidewalk on the `[left, right]` of the way's drawing direction.
+    sidewalk: [bool; 2],
+    /// Whether the sides come from the way's own tags (then kept as they are).
+    tagged: bool,
+    /// One-way (the road graph draws one-way edges in their direction of travel, reversing
+    /// `oneway=-1` ways).
+    one_way: bool,
+}
 
-/// Half-width of a carriageway, metres, and whether it has sidewalks.
-fn road_profile(e: &roadgraph::Edge) -> (f64, bool, bool) {
-    let tag = |k: &str| {
-        e.tags
-            .iter()
-            .find(|(kk, _)| kk == k)
-            .map(|(_, v)| v.as_str())
+/// A road edge in the true frame with its profile.
+type TrueRoad = (Vec<[f64; 2]>, Profile);
+
+/// The value of tag `k` of edge `e`.
+fn edge_tag<'a>(e: &'a roadgraph::Edge, k: &str) -> Option<&'a str> {
+    e.tags
+        .iter()
+        .find(|(kk, _)| kk == k)
+        .map(|(_, v)| v.as_str())
+}
+
+/// Sidewalk sides `[left, right]` from a way's `sidewalk*` tags (`None`: the tags say
+/// nothing).
+fn tagged_sidewalks(e: &roadgraph::Edge) -> Option<[bool; 2]> {
+    let tag = |k: &str| edge_tag(e, k);
+    let yes = |v: &str| match v {
+        "yes" | "both" => Some(true),
+        "no" | "none" | "separate" => Some(false),
+        _ => None,
     };
+    let mut sides = match tag("sidewalk") {
+        Some("both" | "yes") => Some([true, true]),
+        Some("left") => Some([true, false]),
+        Some("right") => Some([false, true]),
+        Some("no" | "none" | "separate") => Some([false, false]),
+        _ => None,
+    };
+    if let Some(b) = tag("sidewalk:both").and_then(yes) {
+        sides = Some([b, b]);
+    }
+    for (i, k) in ["sidewalk:left", "sidewalk:right"].iter().enumerate() {
+        if let Some(v) = tag(k).and_then(yes) {
+            let mut s = sides.unwrap_or([false, false]);
+            s[i] = v;
+            sides = Some(s);
+        }
+    }
+    sides
+}
+
+/// The carriageway's half-width, whether it is drivable, and its sidewalks.
+fn road_profile(e: &roadgraph::Edge) -> Profile {
+    let tag = |k: &str| edge_tag(e, k);
     let hw = e.highway.as_deref().unwrap_or("road");
     let class_width = match hw.trim_end_matches("_link") {
         "motorway" | "trunk" => 11.0,
@@ -198,12 +303,153 @@ fn road_profile(e: &roadgraph::Edge) -> (f64, bool, bool) {
             | "road"
             | "service"
     );
-    let no_sidewalk = matches!(tag("sidewalk"), Some("no" | "none"))
-        || matches!(
+    let class_sidewalks = drivable
+        && !matches!(
             hw.trim_end_matches("_link"),
             "motorway" | "trunk" | "service"
         );
-    (width / 2.0, drivable, drivable && !no_sidewalk)
+    let tagged = if drivable { tagged_sidewalks(e) } else { None };
+    Profile {
+        half_width_m: width / 2.0,
+        drivable,
+        sidewalk: tagged.unwrap_or([class_sidewalks; 2]),
+        tagged: tagged.is_some(),
+        one_way: e.oneway,
+    }
+}
+
+/// Removes the default sidewalk on the median side of each half of a dual carriageway: a
+/// side of a one-way road along at least half of which (sampled at its segments' midpoints)
+/// another one-way road runs the other way (headings more than 143° apart), abreast, with
+/// the two carriageway edges at most `max_gap_m` apart. Sides given by tags are kept.
+///
+/// Segments are bucketed in a uniform hash grid, so this is O(S · k) for S segments with k
+/// segments near each.
+fn drop_median_sidewalks(roads: &mut [TrueRoad], max_gap_m: f64) {
+    const CELL_M: f64 = 10.0;
+    let key = |p: [f64; 2]| {
+        (
+            (p[0] / CELL_M).floor() as i64,
+            (p[1] / CELL_M).floor() as i64,
+        )
+    };
+    let unit = |a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy);
+        (l > 1e-9).then(|| [dx / l, dy / l])
+    };
+    let mut buckets: std::collections::HashMap<(i64, i64), Vec<(usize, usize)>> =
+        std::collections::HashMap::new();
+    let mut widest = 0.0f64;
+    for (r, (g, pr)) in roads.iter().enumerate() {
+        if !pr.one_way || !pr.drivable {
+            continue;
+        }
+        widest = widest.max(pr.half_width_m);
+        for (i, w) in g.windows(2).enumerate() {
+            let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+            buckets.entry(key(m)).or_default().push((r, i));
+        }
+    }
+    let mut drop = vec![[false; 2]; roads.len()];
+    for (r, (g, pr)) in roads.iter().enumerate() {
+        if !pr.one_way || pr.tagged || !pr.drivable || pr.sidewalk == [false, false] || g.len() < 2
+        {
+            continue;
+        }
+        let reach = pr.half_width_m + widest + max_gap_m;
+        let span = (reach / CELL_M).ceil() as i64 + 1;
+        let mut hits = [0usize; 2];
+        let mut samples = 0usize;
+        for w in g.windows(2) {
+            let Some(t) = unit(w[0], w[1]) else {
+                continue;
+            };
+            samples += 1;
+            let p = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+            let n = [-t[1], t[0]];
+            let (kx, ky) = key(p);
+            let mut side_hit = [false; 2];
+            for bx in kx - span..=kx + span {
+                for by in ky - span..=ky + span {
+                    let Some(list) = buckets.get(&(bx, by)) else {
+                        continue;
+                    };
+                    for &(r2, i2) in list {
+                        if r2 == r {
+                            continue;
+                        }
+                        let (g2, pr2) = &roads[r2];
+                        let (a, b) = (g2[i2], g2[i2 + 1]);
+                        let Some(t2) = unit(a, b) else {
+                            continue;
+                        };
+                        if t[0] * t2[0] + t[1] * t2[1] > -0.8 {
+                            continue;
+                        }
+                        // The point of the other segment nearest to p.
+                        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                        let l2 = dx * dx + dy * dy;
+                        let u = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0);
+                        let v = [a[0] + u * dx - p[0], a[1] + u * dy - p[1]];
+                        let along = (v[0] * t[0] + v[1] * t[1]).abs();
+                        let lat = v[0] * n[0] + v[1] * n[1];
+                        let gap = lat.abs() - pr.half_width_m - pr2.half_width_m;
+                        if along <= 2.5 && gap <= max_gap_m {
+                            side_hit[usize::from(lat < 0.0)] = true;
+                        }
+                    }
+                }
+            }
+            for (h, s) in hits.iter_mut().zip(side_hit) {
+                *h += usize::from(s);
+            }
+        }
+        for (d, h) in drop[r].iter_mut().zip(hits) {
+            *d = samples > 0 && 2 * h >= samples;
+        }
+    }
+    for ((_, pr), d) in roads.iter_mut().zip(drop) {
+        for (s, d) in pr.sidewalk.iter_mut().zip(d) {
+            *s &= !d;
+        }
+    }
+}
+
+/// `line` moved `d_m` to its left (negative: right), each vertex along the mean of its
+/// segments' normals.
+fn offset_line(line: &[[f64; 2]], d_m: f64) -> Vec<[f64; 2]> {
+    let normal = |a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy);
+        if l > 1e-9 {
+            [-dy / l, dx / l]
+        } else {
+            [0.0, 0.0]
+        }
+    };
+    (0..line.len())
+        .map(|i| {
+            let n0 = if i > 0 {
+                normal(line[i - 1], line[i])
+            } else {
+                [0.0, 0.0]
+            };
+            let n1 = if i + 1 < line.len() {
+                normal(line[i], line[i + 1])
+            } else {
+                [0.0, 0.0]
+            };
+            let (nx, ny) = (n0[0] + n1[0], n0[1] + n1[1]);
+            let l = nx.hypot(ny);
+            let n = if l > 1e-9 {
+                [nx / l, ny / l]
+            } else {
+                [0.0, 0.0]
+            };
+            [line[i][0] + d_m * n[0], line[i][1] + d_m * n[1]]
+        })
+        .collect()
 }
 
 /// A coarse occupancy grid of footprints (for the fill's clearance and overlap checks).
@@ -304,12 +550,16 @@ pub fn from_osm(
     if graph.edges.is_empty() {
         return Err(Error::NoRoads);
     }
-    let tr = |pts: &[[f64; 2]]| -> Vec<[f64; 2]> { pts.iter().map(|p| to_true(*p)).collect() };
-    let roads: Vec<TrueRoad> = graph
+    let trs = |pts: &[[f64; 2]], step_m: f64| -> Vec<[f64; 2]> {
+        densify(pts, step_m).into_iter().map(to_true).collect()
+    };
+    let tr = |pts: &[[f64; 2]]| trs(pts, ROAD_STEP_M);
+    let mut roads: Vec<TrueRoad> = graph
         .edges
         .iter()
         .map(|e| (tr(&e.geometry), road_profile(e)))
         .collect();
+    drop_median_sidewalks(&mut roads, params.median_max_gap_m);
     let mut bbox = [
         f64::INFINITY,
         f64::INFINITY,
@@ -351,14 +601,24 @@ pub fn from_osm(
         b.ground_mut().paint_ring(&ring, m, &[]);
         veg_rings.push((a.kind, ring));
     }
-    for (g, (hw, _, sidewalk)) in &roads {
-        if *sidewalk {
-            let w = hw + params.sidewalk_width_m;
-            b.ground_mut().paint_band(g, w, Material::Sidewalk, &[]);
+    for (g, pr) in &roads {
+        let w = pr.half_width_m + params.sidewalk_width_m;
+        match pr.sidewalk {
+            [true, true] => b.ground_mut().paint_band(g, w, Material::Sidewalk, &[]),
+            [false, false] => {}
+            [left, _] => {
+                // One side: a band from the centreline to the sidewalk's outer edge (the
+                // carriageway painted next covers its inner part).
+                let side = if left { 1.0 } else { -1.0 };
+                let line = offset_line(g, side * w / 2.0);
+                b.ground_mut()
+                    .paint_band(&line, w / 2.0, Material::Sidewalk, &[]);
+            }
         }
     }
-    for (g, (hw, _, _)) in &roads {
-        b.ground_mut().paint_band(g, *hw, Material::Road, &[]);
+    for (g, pr) in &roads {
+        b.ground_mut()
+            .paint_band(g, pr.half_width_m, Material::Road, &[]);
     }
     let paved = |g: &Ground, p: [f64; 2]| {
         matches!(
@@ -370,7 +630,7 @@ pub fn from_osm(
     // Buildings.
     let mut occ = Occupancy::new(bbox, 4.0);
     for bd in &features.buildings {
-        let outer = tr(&bd.outer);
+        let outer = trs(&bd.outer, BUILDING_STEP_M);
         let bb = ring_bbox(&outer);
         if !intersects(bb, bbox) {
             continue;
@@ -386,7 +646,7 @@ pub fn from_osm(
             .clamp(2.0, 300.0);
         b.prism(&outer, 0.0, h, Material::Building);
         for hole in &bd.holes {
-            let hole = tr(hole);
+            let hole = trs(hole, BUILDING_STEP_M);
             for w in hole.windows(2) {
                 b.push(Primitive::Wall {
                     a: w[0],
@@ -462,17 +722,20 @@ pub fn from_osm(
             cells: occ.cells.clone(),
             ..Occupancy::new(bbox, 4.0)
         };
-        for (g, (hw, drivable, sidewalk)) in &roads {
-            if !drivable {
+        // The boxes are laid out in the OSM frame along each edge's own segments (as many
+        // draws as the road has segments, whatever the densification) and their corners
+        // mapped to the true frame, where they line the true road.
+        for (e, (_, pr)) in graph.edges.iter().zip(&roads) {
+            if !pr.drivable {
                 continue;
             }
-            let edge_off = hw
-                + if *sidewalk {
+            let edge_off = pr.half_width_m
+                + if pr.sidewalk.contains(&true) {
                     params.sidewalk_width_m
                 } else {
                     0.5
                 };
-            for w in g.windows(2) {
+            for w in e.geometry.windows(2) {
                 let (a, c) = (w[0], w[1]);
                 let (dx, dy) = (c[0] - a[0], c[1] - a[1]);
                 let len = dx.hypot(dy);
@@ -491,7 +754,7 @@ pub fn from_osm(
                         let gap = rng.random_range(12.0..25.0);
                         let off = edge_off + setback;
                         let c0 = [a[0] + ux * s + nx * off, a[1] + uy * s + ny * off];
-                        let ring = [
+                        let osm_ring = [
                             c0,
                             [c0[0] + ux * along, c0[1] + uy * along],
                             [
@@ -501,6 +764,7 @@ pub fn from_osm(
                             [c0[0] + nx * depth, c0[1] + ny * depth],
                             c0,
                         ];
+                        let ring = osm_ring.map(to_true);
                         let bb = ring_bbox(&ring);
                         let probe = ring[..4].iter().copied().chain([
                             [
@@ -523,10 +787,10 @@ pub fn from_osm(
                         } else if !osm_near.any(grow(bb, params.fill.clearance_m))
                             && rng.random_bool(params.fill.street_tree_probability)
                         {
-                            let p = [
+                            let p = to_true([
                                 a[0] + ux * s + nx * (edge_off + 1.0),
                                 a[1] + uy * s + ny * (edge_off + 1.0),
-                            ];
+                            ]);
                             if !paved(b.ground(), p) && !occ.any([p[0], p[1], p[0], p[1]]) {
                                 tree(&mut b, p, &mut rng);
                             }
@@ -538,4 +802,249 @@ pub fn from_osm(
         }
     }
     Ok(b.build())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roadgraph::{Edge, Node, NodeIx};
+
+    fn node(i: usize, x: f64, y: f64) -> Node {
+        Node {
+            osm_id: i as i64,
+            lat: 0.0,
+            lon: 0.0,
+            x_m: x,
+            y_m: y,
+        }
+    }
+
+    fn edge(
+        u: usize,
+        v: usize,
+        geometry: Vec<[f64; 2]>,
+        oneway: bool,
+        tags: &[(&str, &str)],
+    ) -> Edge {
+        Edge {
+            u: NodeIx(u),
+            v: NodeIx(v),
+            length_m: roadgraph::polyline_length(&geometry),
+            geometry,
+            osm_way_ids: vec![u as i64],
+            name: None,
+            highway: Some("primary".into()),
+            oneway,
+            tags: tags
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect(),
+        }
+    }
+
+    /// No fill, so the ground shows the roads alone.
+    fn params() -> WorldParams {
+        WorldParams {
+            fill: FillParams {
+                enabled: false,
+                ..FillParams::default()
+            },
+            ..WorldParams::default()
+        }
+    }
+
+    #[test]
+    fn densify_keeps_the_points_and_bounds_the_step() {
+        let pts = [[0.0, 0.0], [10.0, 0.0], [10.0, 1.0]];
+        let d = densify(&pts, 4.0);
+        assert_eq!(d.first(), Some(&pts[0]));
+        assert_eq!(d.last(), Some(&pts[2]));
+        assert!(d.contains(&pts[1]));
+        assert_eq!(d.len(), 5, "10 m in three steps, 1 m in one: {d:?}");
+        for w in d.windows(2) {
+            assert!((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) <= 4.0 + 1e-12);
+        }
+        assert_eq!(densify(&pts, 0.0), pts.to_vec());
+        assert_eq!(densify(&pts, f64::NAN), pts.to_vec());
+        assert_eq!(densify(&pts[..1], 1.0), pts[..1].to_vec());
+        // A non-finite coordinate gives one step, not an endless loop.
+        let bad = densify(&[[0.0, 0.0], [f64::INFINITY, 0.0]], 1.0);
+        assert_eq!(bad.len(), 2);
+    }
+
+    proptest::proptest! {
+        /// Densifying keeps every input point, in order, and no step is longer than asked.
+        #[test]
+        fn densify_bounds_every_step(
+            pts in proptest::collection::vec((-500.0f64..500.0, -500.0f64..500.0), 0..12),
+            step in 0.1f64..50.0,
+        ) {
+            let pts: Vec<[f64; 2]> = pts.into_iter().map(|(x, y)| [x, y]).collect();
+            let d = densify(&pts, step);
+            let mut it = d.iter();
+            for p in &pts {
+                proptest::prop_assert!(it.any(|q| q == p), "{p:?} kept in order");
+            }
+            for w in d.windows(2) {
+                let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                proptest::prop_assert!(len <= step * (1.0 + 1e-9) + 1e-9, "step {len} > {step}");
+            }
+        }
+    }
+
+    /// A straight 200 m OSM road whose true line bends (an offset field of 5 m amplitude and
+    /// 150 m wavelength across it): the carriageway is painted on the bent line, where the
+    /// simulator measures the robot, not on the chord between the mapped end points.
+    #[test]
+    fn a_straight_osm_road_is_painted_along_its_bent_true_line() {
+        let g = RoadGraph::new(
+            vec![node(0, 0.0, 0.0), node(1, 200.0, 0.0)],
+            vec![edge(
+                0,
+                1,
+                vec![[0.0, 0.0], [200.0, 0.0]],
+                false,
+                &[("lanes", "2")],
+            )],
+        )
+        .unwrap();
+        let k = std::f64::consts::TAU / 150.0;
+        let bend = move |p: [f64; 2]| [p[0], p[1] + 5.0 * (k * p[0]).sin()];
+        let w = from_osm(&g, &OsmFeatures::default(), &params(), 1, &bend).unwrap();
+        let mut chord_misses = 0;
+        for i in 0..=200 {
+            let x = i as f64;
+            let truth = bend([x, 0.0]);
+            assert_eq!(
+                w.ground.material_at(truth[0], truth[1]),
+                Material::Road,
+                "the true centreline at x = {x} m"
+            );
+            // The chord between the mapped end points strays from the true line by metres.
+            let (a, b) = (bend([0.0, 0.0]), bend([200.0, 0.0]));
+            let chord_y = a[1] + (b[1] - a[1]) * x / 200.0;
+            if w.ground.material_at(x, chord_y) != Material::Road {
+                chord_misses += 1;
+            }
+        }
+        assert!(
+            chord_misses > 50,
+            "the set-up bends the road: {chord_misses}"
+        );
+    }
+
+    /// Two opposing one-way carriageways 14 m apart (3 lanes each, 9.75 m): the median
+    /// between them stays unpaved, the outer sides get their sidewalks; a two-way road and
+    /// a tagged way keep theirs.
+    #[test]
+    fn a_dual_carriageway_has_no_sidewalk_on_its_median() {
+        let nodes = vec![
+            node(0, 0.0, 0.0),
+            node(1, 200.0, 0.0),
+            node(2, 200.0, 14.0),
+            node(3, 0.0, 14.0),
+        ];
+        let dual = |tags: &[(&str, &str)]| {
+            RoadGraph::new(
+                nodes.clone(),
+                vec![
+                    // Eastbound (the median on its left, +y) and westbound (median on its
+                    // left, −y).
+                    edge(
+                        0,
+                        1,
+                        vec![[0.0, 0.0], [200.0, 0.0]],
+                        true,
+                        &[("lanes", "3")],
+                    ),
+                    edge(2, 3, vec![[200.0, 14.0], [0.0, 14.0]], true, tags),
+                ],
+            )
+            .unwrap()
+        };
+        let w = from_osm(
+            &dual(&[("lanes", "3")]),
+            &OsmFeatures::default(),
+            &params(),
+            1,
+            &|p| p,
+        )
+        .unwrap();
+        let at = |w: &World3d, y: f64| w.ground.material_at(100.0, y);
+        assert_eq!(at(&w, 7.0), Material::Terrain, "the median");
+        assert_eq!(
+            at(&w, 5.5),
+            Material::Terrain,
+            "no sidewalk beside the eastbound lanes"
+        );
+        assert_eq!(at(&w, 0.0), Material::Road);
+        assert_eq!(at(&w, 14.0), Material::Road);
+        assert_eq!(
+            at(&w, -5.8),
+            Material::Sidewalk,
+            "the eastbound outer sidewalk"
+        );
+        assert_eq!(
+            at(&w, 19.8),
+            Material::Sidewalk,
+            "the westbound outer sidewalk"
+        );
+
+        // `sidewalk=both` on the westbound way keeps its median sidewalk.
+        let w = from_osm(
+            &dual(&[("lanes", "3"), ("sidewalk", "both")]),
+            &OsmFeatures::default(),
+            &params(),
+            1,
+            &|p| p,
+        )
+        .unwrap();
+        assert_eq!(
+            at(&w, 8.2),
+            Material::Sidewalk,
+            "the tagged median sidewalk"
+        );
+        assert_eq!(
+            at(&w, 5.5),
+            Material::Terrain,
+            "the untagged side still has none"
+        );
+
+        // Two-way roads side by side keep both sidewalks (no dual carriageway).
+        let mut g = dual(&[("lanes", "3")]);
+        for e in &mut g.edges {
+            e.oneway = false;
+        }
+        let w = from_osm(&g, &OsmFeatures::default(), &params(), 1, &|p| p).unwrap();
+        assert_eq!(at(&w, 5.5), Material::Sidewalk);
+    }
+
+    #[test]
+    fn sidewalk_tags_pick_the_sides() {
+        let g = |tags: &[(&str, &str)]| {
+            RoadGraph::new(
+                vec![node(0, 0.0, 0.0), node(1, 100.0, 0.0)],
+                vec![edge(0, 1, vec![[0.0, 0.0], [100.0, 0.0]], false, tags)],
+            )
+            .unwrap()
+        };
+        let sides = |tags: &[(&str, &str)]| {
+            let w = from_osm(&g(tags), &OsmFeatures::default(), &params(), 1, &|p| p).unwrap();
+            // A primary road: 10 m, so the sidewalks lie between 5 and 7 m from the centre.
+            [
+                w.ground.material_at(50.0, 6.0) == Material::Sidewalk,
+                w.ground.material_at(50.0, -6.0) == Material::Sidewalk,
+            ]
+        };
+        assert_eq!(sides(&[]), [true, true]);
+        assert_eq!(sides(&[("sidewalk", "left")]), [true, false]);
+        assert_eq!(sides(&[("sidewalk", "right")]), [false, true]);
+        assert_eq!(sides(&[("sidewalk", "separate")]), [false, false]);
+        assert_eq!(sides(&[("sidewalk", "no")]), [false, false]);
+        assert_eq!(
+            sides(&[("sidewalk:left", "yes"), ("sidewalk:right", "no")]),
+            [true, false]
+        );
+        assert_eq!(sides(&[("sidewalk:both", "separate")]), [false, false]);
+    }
 }
