@@ -499,6 +499,9 @@ impl<'w> GuidanceSteering<'w> {
             if m != world3d::Material::Road {
                 self.log.off_carriageway_m += ds;
             }
+            if m.label() != Label::Road {
+                self.log.off_paved_m += ds;
+            }
             self.sum_abs_l += l.abs() * ds;
             self.log.max_abs_lateral_m = self.log.max_abs_lateral_m.max(l.abs());
             let osm = robot.osm_point_ahead(graph, (i + 1) as f64 * ds);
@@ -713,6 +716,22 @@ mod tests {
         }
         let road = grid.road_image();
         (grid, road)
+    }
+
+    /// The ground log: a robot starting 5.5 m beside the centreline of a 6 m street stands on
+    /// bare ground beyond the 2 m sidewalk, so part of its distance is off paved ground, and
+    /// ground off paved is also off the carriageway.
+    #[test]
+    fn a_robot_starting_beside_the_sidewalk_is_logged_off_paved_ground() {
+        let (log, _, _) = drive_straight(5.5, 1);
+        println!(
+            "off carriageway {:.2} m, off paved {:.2} m of {:.1} m",
+            log.off_carriageway_m, log.off_paved_m, log.driven_m
+        );
+        assert!(log.off_paved_m > 0.0, "{log:?}");
+        assert!(log.off_paved_m <= log.off_carriageway_m + 1e-9);
+        assert!(log.off_carriageway_m <= log.driven_m + 1e-9);
+        assert!((log.off_paved_fraction - log.off_paved_m / log.driven_m).abs() < 1e-12);
     }
 
     #[test]
